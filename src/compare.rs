@@ -1,0 +1,1 @@
+//! Image comparison (placeholder interface; the image helper replaces this file).

@@ -1,0 +1,21 @@
+//! radcache: an offline renderer for glossy global illumination.
+//!
+//! The reference path tracer (this crate's `integrators::path`) is validated
+//! against Mitsuba 3; the radiance cache (HSH records, Křivánek et al. 2005) is
+//! validated against the path tracer. See `../README.md` and ARCHITECTURE.md.
+
+pub mod accel;
+pub mod brdf;
+pub mod camera;
+pub mod color;
+pub mod compare;
+pub mod film;
+pub mod geometry;
+pub mod image_io;
+pub mod integrators;
+pub mod lights;
+pub mod math;
+pub mod render;
+pub mod scene;
+pub mod settings;
+pub mod stats;

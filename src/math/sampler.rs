@@ -1,0 +1,109 @@
+//! Deterministic per-pixel sample streams.
+//!
+//! A [`Sampler`] is a padded Owen-scrambled Sobol sequence (Burley, "Practical
+//! Hash-based Owen Scrambling", JCGT 9(4), 2020; the padding as in pbrt-v4's
+//! `PaddedSobolSampler`): each request (1D or 2D) of a path uses the first one
+//! or two Sobol dimensions with its own seed hashed from (render seed, pixel,
+//! request index). Every 2D request is therefore well stratified over the
+//! pixel's samples, requests are mutually independent, and there is no limit on
+//! path depth. The value depends only on (seed, pixel, sample index, request
+//! index) — never on the thread or tile that draws it — which makes images
+//! reproducible for any thread count.
+
+use glam::Vec2;
+
+/// Sobol samples per scramble seed supported by `sobol_burley` (2^16).
+const SOBOL_MAX_INDEX: u32 = 1 << 16;
+
+/// 32-bit integer hash (Wellons' `lowbias32`, 2018): full avalanche, cheap.
+#[inline]
+pub fn hash_u32(mut x: u32) -> u32 {
+    x ^= x >> 16;
+    x = x.wrapping_mul(0x7feb_352d);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x846c_a68b);
+    x ^= x >> 16;
+    x
+}
+
+/// Hash combining two words.
+#[inline]
+pub fn hash2(a: u32, b: u32) -> u32 {
+    hash_u32(a ^ hash_u32(b).wrapping_add(0x9e37_79b9))
+}
+
+/// Sample stream of one pixel sample (one camera path).
+#[derive(Clone, Copy, Debug)]
+pub struct Sampler {
+    pixel_seed: u32,
+    index: u32,
+    request: u32,
+}
+
+impl Sampler {
+    /// Stream for sample `sample_index` of the pixel with linear index `pixel`
+    /// under render seed `seed`. `domain` separates independent uses of the same
+    /// pixel (e.g. the camera pass and a cache's gather rays).
+    #[inline]
+    pub fn new(seed: u64, domain: u32, pixel: u32, sample_index: u32) -> Sampler {
+        let s = hash2(seed as u32, (seed >> 32) as u32);
+        let block = sample_index / SOBOL_MAX_INDEX;
+        let pixel_seed = hash2(hash2(hash2(s, domain), pixel), block);
+        Sampler { pixel_seed, index: sample_index % SOBOL_MAX_INDEX, request: 0 }
+    }
+
+    #[inline]
+    fn next_seed(&mut self) -> u32 {
+        let r = self.request;
+        self.request += 1;
+        hash2(self.pixel_seed, r)
+    }
+
+    /// One number in [0, 1).
+    #[inline]
+    pub fn next_1d(&mut self) -> f32 {
+        let seed = self.next_seed();
+        sobol_burley::sample(self.index, 0, seed)
+    }
+
+    /// Two numbers in [0, 1)², stratified together across the pixel's samples.
+    #[inline]
+    pub fn next_2d(&mut self) -> Vec2 {
+        let seed = self.next_seed();
+        Vec2::new(
+            sobol_burley::sample(self.index, 0, seed),
+            sobol_burley::sample(self.index, 1, seed),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn deterministic_and_in_range() {
+        let mut a = Sampler::new(7, 0, 123, 5);
+        let mut b = Sampler::new(7, 0, 123, 5);
+        for _ in 0..100 {
+            let (x, y) = (a.next_2d(), b.next_2d());
+            assert_eq!(x, y);
+            assert!(x.x >= 0.0 && x.x < 1.0 && x.y >= 0.0 && x.y < 1.0);
+        }
+        let mut c = Sampler::new(8, 0, 123, 5);
+        assert_ne!(Sampler::new(7, 0, 123, 5).next_1d(), c.next_1d());
+    }
+
+    /// The first 2^k samples of one request stratify [0,1)²: 16 samples put one in
+    /// each 4×4 cell (a (0,2)-sequence property of Sobol dims 0,1 kept by Owen scrambling).
+    #[test]
+    fn two_d_is_stratified() {
+        let mut seen = [false; 16];
+        for i in 0..16 {
+            let u = Sampler::new(1, 0, 42, i).next_2d();
+            let cell = (u.x * 4.0) as usize + 4 * (u.y * 4.0) as usize;
+            assert!(!seen[cell], "cell {cell} hit twice");
+            seen[cell] = true;
+        }
+    }
+}

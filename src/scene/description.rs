@@ -1,0 +1,129 @@
+//! The renderer-independent scene description produced by the loaders.
+//!
+//! Everything is in world space (node transforms applied), metres, +Y up, as in
+//! glTF 2.0. Triangles of all primitives are flattened into one [`TriangleMesh`]
+//! with a material index per triangle.
+
+use glam::{Affine3A, Vec2, Vec3, Vec4};
+
+use crate::color::Rgb;
+
+use super::texture::{Texture, TextureRef};
+
+/// All triangles of the scene, flattened, in world space (SoA).
+#[derive(Clone, Debug, Default)]
+pub struct TriangleMesh {
+    /// Vertex positions (world).
+    pub positions: Vec<Vec3>,
+    /// Unit shading normals per vertex (world), given or generated.
+    pub normals: Vec<Vec3>,
+    /// TEXCOORD_0 per vertex ((0, 0) when the primitive has none).
+    pub uvs: Vec<Vec2>,
+    /// Vertex indices per triangle, counter-clockwise = front face (glTF §3.7.2.1),
+    /// already corrected for node transforms with negative determinant.
+    pub indices: Vec<[u32; 3]>,
+    /// Material index per triangle (into `SceneDescription::materials`).
+    pub material: Vec<u32>,
+}
+
+/// glTF 2.0 metallic-roughness material with the extensions radcache reads.
+/// Factors are already combined with their extensions (emissive × strength).
+#[derive(Clone, Debug)]
+pub struct Material {
+    pub name: String,
+    /// baseColorFactor (linear RGBA).
+    pub base_color: Vec4,
+    pub base_color_texture: Option<TextureRef>,
+    pub metallic: f32,
+    /// Perceptual roughness (GGX α = roughness²).
+    pub roughness: f32,
+    /// metallicRoughnessTexture: roughness in G, metallic in B (linear).
+    pub metallic_roughness_texture: Option<TextureRef>,
+    /// emissiveFactor × KHR_materials_emissive_strength (radiance, linear RGB).
+    pub emissive: Rgb,
+    pub emissive_texture: Option<TextureRef>,
+    /// KHR_materials_specular specularFactor (default 1).
+    pub specular_factor: f32,
+    /// KHR_materials_specular specularTexture (factor in A).
+    pub specular_texture: Option<TextureRef>,
+    /// KHR_materials_specular specularColorFactor (default 1, 1, 1).
+    pub specular_color: Rgb,
+    /// KHR_materials_specular specularColorTexture (sRGB, RGB).
+    pub specular_color_texture: Option<TextureRef>,
+    /// KHR_materials_ior (default 1.5).
+    pub ior: f32,
+    pub double_sided: bool,
+    /// glTF material `extras` key `"radcache_brdf"`: a BRDF library entry name.
+    pub brdf_override: Option<String>,
+}
+
+impl Default for Material {
+    /// The glTF 2.0 default material (§3.9.6): white, metallic 1, roughness 1.
+    fn default() -> Material {
+        Material {
+            name: "default".to_string(),
+            base_color: Vec4::ONE,
+            base_color_texture: None,
+            metallic: 1.0,
+            roughness: 1.0,
+            metallic_roughness_texture: None,
+            emissive: Rgb::ZERO,
+            emissive_texture: None,
+            specular_factor: 1.0,
+            specular_texture: None,
+            specular_color: Rgb::ONE,
+            specular_color_texture: None,
+            ior: 1.5,
+            double_sided: false,
+            brdf_override: None,
+        }
+    }
+}
+
+/// KHR_lights_punctual light in world space. Units as the extension defines them:
+/// point and spot `intensity` in candela (used as radiant intensity, W/sr per
+/// unit colour), directional in lux (irradiance on a surface facing the light).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PunctualLight {
+    Point { position: Vec3, intensity: Rgb },
+    /// `direction` is the unit direction the light shines toward (node −Z).
+    Spot { position: Vec3, direction: Vec3, intensity: Rgb, cos_inner: f32, cos_outer: f32 },
+    /// `direction` is the unit direction the light travels (node −Z).
+    Directional { direction: Vec3, irradiance: Rgb },
+}
+
+/// A perspective camera: looks down its local −Z with +Y up (glTF §3.10).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Camera-to-world transform (rigid part of the node's world matrix; scale removed).
+    pub world_from_camera: Affine3A,
+    /// Vertical field of view in radians.
+    pub yfov: f32,
+    /// glTF aspectRatio when given (informative; the image size decides).
+    pub aspect_ratio: Option<f32>,
+}
+
+/// Counters from loading, reported in stats.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LoadStats {
+    pub primitives: usize,
+    pub triangles: usize,
+    /// Zero-area or collapsed triangles dropped.
+    pub degenerate_triangles_skipped: usize,
+    /// Primitives whose mode is not TRIANGLES / STRIP / FAN (points, lines) dropped.
+    pub unsupported_primitives_skipped: usize,
+    /// Orthographic cameras ignored (radcache renders perspective cameras).
+    pub orthographic_cameras_skipped: usize,
+}
+
+/// What a loader returns: geometry, materials, textures, lights and cameras.
+#[derive(Clone, Debug, Default)]
+pub struct SceneDescription {
+    pub mesh: TriangleMesh,
+    pub materials: Vec<Material>,
+    pub textures: Vec<Texture>,
+    pub lights: Vec<PunctualLight>,
+    /// Perspective cameras in glTF scene-traversal order of their nodes.
+    pub cameras: Vec<Camera>,
+    pub stats: LoadStats,
+}
