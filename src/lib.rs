@@ -5,10 +5,14 @@
 //! validated against the path tracer. See `../README.md` and ARCHITECTURE.md.
 
 pub mod accel;
+pub mod bench;
 pub mod brdf;
 pub mod camera;
 pub mod color;
+pub mod cli;
+pub mod commands;
 pub mod compare;
+pub mod error;
 pub mod film;
 pub mod geometry;
 pub mod image_io;

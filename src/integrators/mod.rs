@@ -1,1 +1,54 @@
-//! (in progress)
+//! Integrators. Dispatch happens once: [`IntegratorKind`] picks a monomorphic
+//! `render::<I>()` in [`render_with`]; inside, everything is static.
+//!
+//! - `path`: the reference path tracer (NEE + MIS, Russian roulette).
+
+pub mod path;
+
+use crate::camera::PerspectiveCamera;
+use crate::color::Rgb;
+use crate::geometry::Ray;
+use crate::math::Sampler;
+use crate::render::{render, RenderOutput};
+use crate::scene::Scene;
+use crate::settings::RenderSettings;
+use crate::stats::Counters;
+
+/// Estimates the radiance arriving along a camera ray.
+pub trait Integrator: Sync {
+    /// Radiance along `ray` (one sample); `sampler` is this pixel sample's stream.
+    fn li(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, counters: &mut Counters) -> Rgb;
+}
+
+/// The integrators selectable on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IntegratorKind {
+    /// Reference path tracer: next-event estimation with MIS, Russian roulette.
+    #[default]
+    Path,
+}
+
+impl IntegratorKind {
+    /// CLI name.
+    pub fn name(self) -> &'static str {
+        match self {
+            IntegratorKind::Path => "path",
+        }
+    }
+}
+
+/// Render `scene` with the integrator the settings name.
+pub fn render_with(
+    scene: &Scene,
+    camera: &PerspectiveCamera,
+    settings: &RenderSettings,
+    show_progress: bool,
+) -> RenderOutput {
+    match settings.integrator {
+        IntegratorKind::Path => {
+            let integrator = path::PathIntegrator { max_depth: settings.max_depth, rr_depth: settings.rr_depth };
+            render(scene, camera, settings, &integrator, show_progress)
+        }
+    }
+}

@@ -1,7 +1,171 @@
 //! Scenes: loaders (glTF 2.0) produce a [`description::SceneDescription`]; the
-//! renderer-ready scene (acceleration structure, lights, camera) is built from it.
+//! renderer-ready [`Scene`] adds the acceleration structure, the lights and the
+//! scene bounds, and answers ray queries with full [`SurfaceHit`]s.
 
 pub mod description;
 pub mod error;
 pub mod gltf;
+pub mod material;
 pub mod texture;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use glam::Vec3;
+
+use crate::accel::Accel;
+use crate::camera::PerspectiveCamera;
+use crate::color::Rgb;
+use crate::geometry::{Ray, SurfaceHit};
+use crate::lights::{Environment, LightSet};
+use crate::math::Frame;
+
+use description::{Camera, LoadStats, Material, SceneDescription, TriangleMesh};
+use error::SceneError;
+use texture::Texture;
+
+/// Radiance of the default environment of a scene without any light.
+pub const DEFAULT_ENVIRONMENT_RADIANCE: f32 = 1.0;
+
+/// How to load a scene.
+#[derive(Clone, Debug, Default)]
+pub struct SceneOptions {
+    /// Allow glTF buffer/image URIs outside the scene file's folder.
+    pub allow_external_uris: bool,
+}
+
+/// A scene ready to render.
+pub struct Scene {
+    pub path: PathBuf,
+    pub mesh: TriangleMesh,
+    pub materials: Vec<Material>,
+    pub textures: Vec<Texture>,
+    pub cameras: Vec<Camera>,
+    pub lights: LightSet,
+    pub accel: Accel,
+    /// Bounding sphere of the geometry.
+    pub center: Vec3,
+    pub radius: f32,
+    pub load_stats: LoadStats,
+    /// Seconds spent building the BVH.
+    pub bvh_seconds: f64,
+    /// True when the default uniform environment was added (no light in the file).
+    pub default_environment: bool,
+}
+
+/// Load a scene file (`.gltf` / `.glb`) and prepare it for rendering.
+/// `environment` replaces the default lighting: without it, a scene with no
+/// light at all gets a uniform white environment of radiance
+/// [`DEFAULT_ENVIRONMENT_RADIANCE`].
+pub fn load(path: &Path, options: &SceneOptions, environment: Option<Environment>) -> Result<Scene, SceneError> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
+    let desc = match ext.as_deref() {
+        Some("gltf") | Some("glb") => {
+            gltf::load_gltf(path, &gltf::LoadOptions { allow_external_uris: options.allow_external_uris })?
+        }
+        _ => {
+            return Err(SceneError::Invalid {
+                path: path.to_path_buf(),
+                message: "unsupported scene file type (expected .gltf or .glb)".into(),
+            })
+        }
+    };
+    if desc.mesh.indices.is_empty() {
+        return Err(SceneError::Invalid { path: path.to_path_buf(), message: "scene has no triangles to render".into() });
+    }
+    Ok(Scene::from_description(path, desc, environment))
+}
+
+impl Scene {
+    /// Build the acceleration structure and lights for a loaded description.
+    pub fn from_description(path: &Path, desc: SceneDescription, environment: Option<Environment>) -> Scene {
+        let SceneDescription { mesh, materials, textures, lights: punctual, cameras, stats } = desc;
+        let triangles: Vec<[Vec3; 3]> = mesh
+            .indices
+            .iter()
+            .map(|i| [mesh.positions[i[0] as usize], mesh.positions[i[1] as usize], mesh.positions[i[2] as usize]])
+            .collect();
+        let start = Instant::now();
+        let (accel, _) = Accel::build(&triangles);
+        let bvh_seconds = start.elapsed().as_secs_f64();
+
+        let (lo, hi) = mesh
+            .positions
+            .iter()
+            .fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+        let (center, radius) = if lo.x <= hi.x { (0.5 * (lo + hi), 0.5 * (hi - lo).length()) } else { (Vec3::ZERO, 1.0) };
+
+        let has_emitter = mesh.indices.iter().enumerate().any(|(i, _)| {
+            let m = &materials[mesh.material[i] as usize];
+            m.emissive.max_element() > 0.0
+        });
+        let default_environment = environment.is_none() && !has_emitter && punctual.is_empty();
+        let environment = if default_environment {
+            Some(Environment::Uniform(Rgb::splat(DEFAULT_ENVIRONMENT_RADIANCE)))
+        } else {
+            environment
+        };
+        let lights = LightSet::new(&mesh, &materials, &textures, &punctual, environment, radius);
+        Scene {
+            path: path.to_path_buf(),
+            mesh,
+            materials,
+            textures,
+            cameras,
+            lights,
+            accel,
+            center,
+            radius,
+            load_stats: stats,
+            bvh_seconds,
+            default_environment,
+        }
+    }
+
+    /// The render camera: glTF camera `index` (default: the first), or a camera
+    /// framing the scene bounds when the scene has none.
+    pub fn camera(&self, index: Option<usize>, width: usize, height: usize) -> Result<PerspectiveCamera, SceneError> {
+        match (index, self.cameras.first()) {
+            (None, None) => Ok(PerspectiveCamera::framing(self.center, self.radius, width, height)),
+            (None, Some(c)) => Ok(PerspectiveCamera::new(c, width, height)),
+            (Some(i), _) => match self.cameras.get(i) {
+                Some(c) => Ok(PerspectiveCamera::new(c, width, height)),
+                None => Err(SceneError::Invalid {
+                    path: self.path.clone(),
+                    message: format!("--camera {i}: the scene has {} perspective camera(s)", self.cameras.len()),
+                }),
+            },
+        }
+    }
+
+    /// Closest surface hit along `ray`.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
+        let h = self.accel.intersect(ray)?;
+        let idx = self.mesh.indices[h.triangle as usize];
+        let (i0, i1, i2) = (idx[0] as usize, idx[1] as usize, idx[2] as usize);
+        let b0 = 1.0 - h.b1 - h.b2;
+        let (p0, p1, p2) = (self.mesh.positions[i0], self.mesh.positions[i1], self.mesh.positions[i2]);
+        let p = p0 * b0 + p1 * h.b1 + p2 * h.b2;
+        let ng = (p1 - p0).cross(p2 - p0).normalize();
+        let ns = self.mesh.normals[i0] * b0 + self.mesh.normals[i1] * h.b1 + self.mesh.normals[i2] * h.b2;
+        let ns = ns.try_normalize().unwrap_or(ng);
+        let uv = self.mesh.uvs[i0] * b0 + self.mesh.uvs[i1] * h.b1 + self.mesh.uvs[i2] * h.b2;
+        Some(SurfaceHit {
+            p,
+            ng,
+            shading: Frame::from_normal_tangent(ns, p1 - p0),
+            uv,
+            t: h.t,
+            triangle: h.triangle,
+            material: self.mesh.material[h.triangle as usize],
+            front_face: ray.dir.dot(ng) < 0.0,
+        })
+    }
+
+    /// True if anything blocks `ray` before its `tmax`.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        self.accel.occluded(ray)
+    }
+}

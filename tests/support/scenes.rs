@@ -1,0 +1,85 @@
+//! Procedural test scenes built directly as `SceneDescription`s (no loader).
+
+#![allow(dead_code)] // each test crate uses a subset
+
+use glam::{Affine3A, Vec2, Vec3, Vec4};
+use radcache::scene::description::{Camera, Material, SceneDescription, TriangleMesh};
+
+/// Unit icosphere triangles (CCW seen from outside), `levels` subdivisions.
+pub fn icosphere(levels: u32) -> Vec<[Vec3; 3]> {
+    let t = (1.0 + 5f32.sqrt()) / 2.0;
+    let v: Vec<Vec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
+    .collect();
+    let f = [
+        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2],
+        [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5],
+        [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+    ];
+    let mut tris: Vec<[Vec3; 3]> = f.iter().map(|i| [v[i[0]], v[i[1]], v[i[2]]]).collect();
+    for _ in 0..levels {
+        let mut next = Vec::with_capacity(tris.len() * 4);
+        for [a, b, c] in tris {
+            let (ab, bc, ca) = ((a + b).normalize(), (b + c).normalize(), (c + a).normalize());
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        tris = next;
+    }
+    tris
+}
+
+/// Append triangles with flat normals (face normal per vertex) and one material.
+pub fn push_flat(mesh: &mut TriangleMesh, tris: &[[Vec3; 3]], material: u32) {
+    for t in tris {
+        let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize();
+        let base = mesh.positions.len() as u32;
+        for p in t {
+            mesh.positions.push(*p);
+            mesh.normals.push(n);
+            mesh.uvs.push(Vec2::ZERO);
+        }
+        mesh.indices.push([base, base + 1, base + 2]);
+        mesh.material.push(material);
+    }
+}
+
+/// A pure Lambertian glTF material (metallic 0, specularFactor 0).
+pub fn lambert(albedo: Vec3) -> Material {
+    Material {
+        name: "lambert".into(),
+        base_color: albedo.extend(1.0),
+        metallic: 0.0,
+        roughness: 1.0,
+        specular_factor: 0.0,
+        ..Material::default()
+    }
+}
+
+/// A camera at `position` looking down −Z with vertical fov `yfov_degrees`.
+pub fn camera_at(position: Vec3, yfov_degrees: f32) -> Camera {
+    Camera { world_from_camera: Affine3A::from_translation(position), yfov: yfov_degrees.to_radians(), aspect_ratio: None }
+}
+
+/// An empty description with the given camera.
+pub fn description(camera: Camera) -> SceneDescription {
+    SceneDescription { cameras: vec![camera], ..SceneDescription::default() }
+}
+
+/// Base colour helper.
+pub fn rgba(c: Vec3) -> Vec4 {
+    c.extend(1.0)
+}
