@@ -85,11 +85,23 @@ impl Default for Material {
 /// unit colour), directional in lux (irradiance on a surface facing the light).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum PunctualLight {
-    Point { position: Vec3, intensity: Rgb },
+    Point {
+        position: Vec3,
+        intensity: Rgb,
+    },
     /// `direction` is the unit direction the light shines toward (node −Z).
-    Spot { position: Vec3, direction: Vec3, intensity: Rgb, cos_inner: f32, cos_outer: f32 },
+    Spot {
+        position: Vec3,
+        direction: Vec3,
+        intensity: Rgb,
+        cos_inner: f32,
+        cos_outer: f32,
+    },
     /// `direction` is the unit direction the light travels (node −Z).
-    Directional { direction: Vec3, irradiance: Rgb },
+    Directional {
+        direction: Vec3,
+        irradiance: Rgb,
+    },
 }
 
 /// A perspective camera: looks down its local −Z with +Y up (glTF §3.10).
@@ -106,12 +118,13 @@ pub struct Camera {
 /// Counters from loading, reported in stats.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct LoadStats {
+    /// Mesh primitive instances loaded (a primitive counts once per node that uses its mesh).
     pub primitives: usize,
+    /// Triangles in `TriangleMesh::indices` (after strips and fans are expanded and
+    /// degenerate triangles dropped).
     pub triangles: usize,
     /// Zero-area or collapsed triangles dropped.
     pub degenerate_triangles_skipped: usize,
-    /// Primitives whose mode is not TRIANGLES / STRIP / FAN (points, lines) dropped.
-    pub unsupported_primitives_skipped: usize,
     /// Orthographic cameras ignored (radcache renders perspective cameras).
     pub orthographic_cameras_skipped: usize,
 }

@@ -1,17 +1,1408 @@
-//! glTF 2.0 loader (placeholder; the glTF helper replaces this file).
-use std::path::Path;
+//! glTF 2.0 loader: `.gltf` (external files or `data:` URIs) and `.glb` into a
+//! world-space [`SceneDescription`].
+//!
+//! # References
+//! - Khronos, *glTF 2.0 Specification* (2021): §3.5 nodes and hierarchy
+//!   (§3.5.2 transforms: a matrix or T·R·S; §3.5.3 strict trees), §3.6 buffers,
+//!   buffer views and accessors (§3.6.2.4 bounds; §3.6.1.1 `data:` URIs),
+//!   §3.7.2.1 primitive modes, winding (counter-clockwise = front) and the
+//!   rule that a primitive without NORMAL gets flat normals, §3.8 textures and
+//!   samplers, §3.9 materials (§3.9.2 metallic-roughness, sRGB baseColor and
+//!   emissive; §3.9.6 default material), §3.10 cameras.
+//! - Khronos extensions: `KHR_lights_punctual`, `KHR_materials_emissive_strength`,
+//!   `KHR_materials_specular`, `KHR_materials_ior`, `KHR_texture_transform`
+//!   (<https://github.com/KhronosGroup/glTF/tree/main/extensions/2.0/Khronos>).
+//!
+//! # Conventions
+//! - Everything is flattened into one [`TriangleMesh`] in world space: positions
+//!   by the node's world matrix, normals by its inverse transpose (then
+//!   normalised). Counter-clockwise is the front face; when a world matrix has
+//!   a negative determinant the winding is reversed so that it stays so.
+//! - Scene: the `scene` property, else scene 0, else every root node. Nodes are
+//!   visited depth first in the order of the file; cameras keep that order.
+//! - Strips and fans become lists with the spec's winding (§3.7.2.1):
+//!   strip triangle i = (vᵢ, vᵢ₊₁₊ᵢ﹪₂, vᵢ₊₂₋ᵢ﹪₂), fan triangle i = (vᵢ₊₁, vᵢ₊₂, v₀).
+//! - A triangle is dropped as degenerate (counted in
+//!   `LoadStats::degenerate_triangles_skipped`) when two of its indices are
+//!   equal, or when its world-space edges from vertex 0 satisfy
+//!   ‖e₁×e₂‖² ≤ 10⁻¹⁴‖e₁‖²‖e₂‖² (sine of the angle ≤ 10⁻⁷: zero area at f32
+//!   precision, independent of the scene's scale).
+//! - Textures are decoded to linear RGBA f32: baseColor, emissive and
+//!   specularColor from sRGB (alpha stays linear), metallicRoughness and
+//!   specular as stored. One [`Texture`] per (glTF texture, colour space) that a
+//!   material uses; grey images give R = G = B. Float images are taken as linear.
+//! - Every texture reference goes through KHR_texture_transform (offset,
+//!   rotation, scale, texCoord override) into [`TextureRef::with_transform`].
+//! - Lights: colour × intensity; position = node origin, direction = node −Z
+//!   (rotation part only). Spot cones: cos of innerConeAngle (default 0) and
+//!   outerConeAngle (default π/4). `range` is ignored: radcache's punctual
+//!   lights always fall off with the inverse square, as the extension
+//!   recommends for the unbounded case.
+//! - Cameras: perspective cameras with the rigid part of the node's world
+//!   matrix (scale and shear removed; −Z, the view direction, kept exactly, +Y
+//!   orthonormalised against it). Orthographic cameras are skipped and counted.
+//! - Safety on user data: every URI is checked before any file is opened
+//!   (`data:` URIs, or relative paths that stay inside the scene file's folder
+//!   after lexical normalisation, unless [`LoadOptions::allow_external_uris`]);
+//!   every buffer view and accessor is bounds-checked before the `gltf` crate's
+//!   reader touches it, so short or malformed files give a [`SceneError`],
+//!   never a panic or a silently truncated mesh.
+//!
+//! # Not supported
+//! Normal, occlusion and clearcoat maps; TEXCOORD sets ≥ 1 (a [`TextureRef`]
+//! keeps the set number but the mesh stores TEXCOORD_0 only); vertex colours;
+//! morph targets (the base geometry is loaded) and skins (meshes are placed by
+//! their node transform, in bind pose); alpha modes (MASK/BLEND are loaded as
+//! opaque); KHR_materials_transmission, volume, clearcoat, sheen and the other
+//! material extensions; mesh compression and quantisation extensions (files
+//! that *require* an extension radcache lacks are refused); POINTS and LINES
+//! primitives (an error, by the product's bad-input rule); orthographic cameras.
 
-use super::description::SceneDescription;
+use std::collections::HashMap;
+use std::fs;
+use std::path::{Component, Path, PathBuf};
+
+use glam::{Affine3A, Mat3, Mat4, Quat, Vec2, Vec3, Vec3A, Vec4};
+use gltf::accessor::{DataType, Dimensions};
+use gltf::mesh::{Mode, Semantic};
+
+use crate::color::srgb_to_linear;
+
+use super::description::{Camera, Material, PunctualLight, SceneDescription, TriangleMesh};
 use super::error::SceneError;
+use super::texture::{Texture, TextureRef, Wrap};
 
 /// Options for [`load_gltf`].
 #[derive(Clone, Copy, Debug, Default)]
 pub struct LoadOptions {
-    /// Allow buffer/image URIs outside the scene file's folder.
+    /// Allow buffer/image URIs outside the scene file's folder (absolute
+    /// paths, `file:` URIs, relative paths that climb out with `..`).
     pub allow_external_uris: bool,
 }
 
+/// Squared sine of the smallest angle between two triangle edges that still
+/// counts as a triangle (see the module doc: 10⁻⁷, the f32 precision of the
+/// cross product).
+const DEGENERATE_SINE_SQUARED: f32 = 1e-14;
+
 /// Load a `.gltf` or `.glb` file into a [`SceneDescription`].
-pub fn load_gltf(path: &Path, _options: &LoadOptions) -> Result<SceneDescription, SceneError> {
-    Err(SceneError::Invalid { path: path.to_path_buf(), message: "glTF loading not built yet".into() })
+///
+/// Errors name the file and the cause (see [`SceneError`]); the loader never
+/// panics on malformed input.
+pub fn load_gltf(path: &Path, options: &LoadOptions) -> Result<SceneDescription, SceneError> {
+    // Read and parse; the GLB container is checked first so a truncated file says so.
+    let bytes = fs::read(path).map_err(|cause| SceneError::Read {
+        path: path.to_path_buf(),
+        cause,
+    })?;
+    check_glb_container(path, &bytes)?;
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice(&bytes).map_err(|error| parse_error(path, error))?;
+    drop(bytes);
+    let folder = path.parent().unwrap_or_else(|| Path::new("")).to_path_buf();
+
+    // Check every URI before any referenced file is opened.
+    let buffer_locations = document
+        .buffers()
+        .map(|buffer| match buffer.source() {
+            gltf::buffer::Source::Bin => Ok(None),
+            gltf::buffer::Source::Uri(uri) => resolve_uri(
+                path,
+                &folder,
+                &label("buffer", buffer.index(), buffer.name()),
+                uri,
+                options,
+            )
+            .map(Some),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let image_locations = document
+        .as_json()
+        .images
+        .iter()
+        .enumerate()
+        .map(|(index, image)| match &image.uri {
+            Some(uri) => resolve_uri(
+                path,
+                &folder,
+                &label("image", index, image.name.as_deref()),
+                uri,
+                options,
+            )
+            .map(Some),
+            None => Ok(None),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+
+    // Load the buffers and check every buffer view against its buffer.
+    let buffers = load_buffers(path, &document, blob, &buffer_locations)?;
+    check_buffer_views(path, &document, &buffers)?;
+
+    let mut loader = Loader {
+        path,
+        folder,
+        document: &document,
+        buffers: &buffers,
+        image_locations,
+        images: vec![None; document.images().len()],
+        texture_ids: HashMap::new(),
+        default_material: None,
+        scene: SceneDescription::default(),
+    };
+    // Materials (and the textures they use), in glTF index order.
+    for material in document.materials() {
+        let material = loader.convert_material(&material)?;
+        loader.scene.materials.push(material);
+    }
+    // Meshes, lights and cameras of the scene's node hierarchy.
+    loader.load_hierarchy()?;
+    loader.scene.stats.triangles = loader.scene.mesh.indices.len();
+    Ok(loader.scene)
+}
+
+/// Where a URI points: embedded (`data:`) or a file.
+#[derive(Clone, Debug)]
+enum Location {
+    Embedded,
+    File(PathBuf),
+}
+
+/// Everything the loading stages share.
+struct Loader<'a> {
+    path: &'a Path,
+    folder: PathBuf,
+    document: &'a gltf::Document,
+    buffers: &'a [gltf::buffer::Data],
+    /// Per image: its URI's location, `None` for buffer-view images.
+    image_locations: Vec<Option<Location>>,
+    /// Decoded images, by glTF image index, filled on first use.
+    images: Vec<Option<gltf::image::Data>>,
+    /// (glTF texture index, sRGB?) → index into `scene.textures`.
+    texture_ids: HashMap<(usize, bool), u32>,
+    /// Index of the appended default material, once a primitive needs it.
+    default_material: Option<u32>,
+    scene: SceneDescription,
+}
+
+/// `kind index "name"`: how errors name a glTF object.
+fn label(kind: &str, index: usize, name: Option<&str>) -> String {
+    match name {
+        Some(name) => format!("{kind} {index} {name:?}"),
+        None => format!("{kind} {index}"),
+    }
+}
+
+/// A gltf crate error as a one-line cause.
+fn parse_error(path: &Path, error: gltf::Error) -> SceneError {
+    let cause = match error {
+        gltf::Error::Binary(error) => format!("malformed GLB container: {error}"),
+        gltf::Error::Deserialize(error) => format!("malformed JSON: {error}"),
+        error => error.to_string(),
+    };
+    SceneError::Parse {
+        path: path.to_path_buf(),
+        cause: cause.replace('\n', " "),
+    }
+}
+
+/// Check the 12-byte GLB header (magic, version, total length) against the file size.
+fn check_glb_container(path: &Path, bytes: &[u8]) -> Result<(), SceneError> {
+    if !bytes.starts_with(b"glTF") {
+        return Ok(());
+    }
+    let parse = |cause: String| SceneError::Parse {
+        path: path.to_path_buf(),
+        cause,
+    };
+    let word = |at: usize| {
+        bytes
+            .get(at..at + 4)
+            .and_then(|b| b.try_into().ok())
+            .map(u32::from_le_bytes)
+    };
+    let (Some(version), Some(length)) = (word(4), word(8)) else {
+        return Err(parse(format!(
+            "truncated GLB: {} bytes, less than the 12-byte header",
+            bytes.len()
+        )));
+    };
+    if version != 2 {
+        return Err(parse(format!(
+            "GLB version {version}, radcache reads version 2"
+        )));
+    }
+    if (length as usize) < 12 {
+        return Err(parse(format!(
+            "malformed GLB container: header declares {length} bytes, less than the header"
+        )));
+    }
+    if length as usize > bytes.len() {
+        return Err(parse(format!(
+            "truncated GLB: header declares {length} bytes but the file has {}",
+            bytes.len()
+        )));
+    }
+    Ok(())
+}
+
+/// Decode `%XX` escapes exactly as the `gltf` crate does (urlencoding 2);
+/// `None` when the result is not UTF-8 (where the crate would panic).
+fn percent_decode(uri: &str) -> Option<String> {
+    let bytes = uri.as_bytes();
+    let hex = |b: u8| (b as char).to_digit(16).map(|d| d as u8);
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while let Some(&b) = bytes.get(i) {
+        let escaped = match (
+            b,
+            bytes.get(i + 1).copied().and_then(hex),
+            bytes.get(i + 2).copied().and_then(hex),
+        ) {
+            (b'%', Some(high), Some(low)) => Some((high << 4) | low),
+            _ => None,
+        };
+        match escaped {
+            Some(value) => {
+                out.push(value);
+                i += 3;
+            }
+            None => {
+                out.push(b);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8(out).ok()
+}
+
+/// Check one buffer or image URI and say where it points.
+fn resolve_uri(
+    path: &Path,
+    folder: &Path,
+    resource: &str,
+    uri: &str,
+    options: &LoadOptions,
+) -> Result<Location, SceneError> {
+    let refuse = |reason: &str| SceneError::Uri {
+        path: path.to_path_buf(),
+        resource: resource.to_string(),
+        uri: uri.to_string(),
+        reason: reason.to_string(),
+    };
+    const HINT: &str = "(LoadOptions::allow_external_uris allows it)";
+    if uri.starts_with("data:") {
+        return Ok(Location::Embedded);
+    }
+    if uri.is_empty() {
+        return Err(refuse("empty URI"));
+    }
+    // The gltf crate treats any URI with a ':' as having a scheme.
+    if uri.contains(':') {
+        let Some(file) = uri
+            .strip_prefix("file://")
+            .or_else(|| uri.strip_prefix("file:"))
+        else {
+            return Err(refuse(
+                "unsupported URI scheme (radcache reads data: URIs and relative paths)",
+            ));
+        };
+        if !options.allow_external_uris {
+            return Err(refuse(&format!(
+                "file: URIs may point outside the scene folder {HINT}"
+            )));
+        }
+        return Ok(Location::File(PathBuf::from(file)));
+    }
+    let decoded =
+        percent_decode(uri).ok_or_else(|| refuse("percent-encoding does not decode to UTF-8"))?;
+    let relative = Path::new(&decoded);
+    // Lexical normalisation: `.` vanishes, `..` climbs; escaping the folder or
+    // starting at a root leaves it.
+    let mut depth = 0usize;
+    let mut outside = None;
+    for component in relative.components() {
+        match component {
+            Component::Prefix(_) | Component::RootDir => outside = Some("absolute path"),
+            Component::CurDir => {}
+            Component::ParentDir => match depth.checked_sub(1) {
+                Some(d) => depth = d,
+                None => outside = outside.or(Some("path escapes the scene folder")),
+            },
+            Component::Normal(_) => depth += 1,
+        }
+    }
+    if let Some(reason) = outside {
+        if !options.allow_external_uris {
+            return Err(refuse(&format!("{reason} {HINT}")));
+        }
+    }
+    Ok(Location::File(folder.join(relative)))
+}
+
+/// Read every buffer's bytes and check them against its byteLength.
+fn load_buffers(
+    path: &Path,
+    document: &gltf::Document,
+    mut blob: Option<Vec<u8>>,
+    locations: &[Option<Location>],
+) -> Result<Vec<gltf::buffer::Data>, SceneError> {
+    let mut buffers = Vec::with_capacity(locations.len());
+    for (buffer, location) in document.buffers().zip(locations) {
+        let resource = label("buffer", buffer.index(), buffer.name());
+        let data_error = |message: String| SceneError::Data {
+            path: path.to_path_buf(),
+            resource: resource.clone(),
+            message,
+        };
+        let data = match location {
+            None => blob.take().ok_or_else(|| {
+                data_error("refers to the GLB binary chunk, but the file has none".to_string())
+            })?,
+            Some(Location::Embedded) => {
+                gltf::buffer::Data::from_source(buffer.source(), None)
+                    .map_err(|error| data_error(format!("cannot decode its data: URI: {error}")))?
+                    .0
+            }
+            Some(Location::File(file)) => {
+                fs::read(file).map_err(|cause| SceneError::ExternalFile {
+                    path: path.to_path_buf(),
+                    resource: resource.clone(),
+                    file: file.clone(),
+                    cause,
+                })?
+            }
+        };
+        if data.len() < buffer.length() {
+            return Err(data_error(format!(
+                "has {} bytes, but its byteLength is {}",
+                data.len(),
+                buffer.length()
+            )));
+        }
+        buffers.push(gltf::buffer::Data(data));
+    }
+    Ok(buffers)
+}
+
+/// Every buffer view must lie inside its buffer (§3.6.2.4).
+fn check_buffer_views(
+    path: &Path,
+    document: &gltf::Document,
+    buffers: &[gltf::buffer::Data],
+) -> Result<(), SceneError> {
+    for view in document.views() {
+        let buffer_len = buffers.get(view.buffer().index()).map_or(0, |b| b.0.len());
+        let end = view.offset().checked_add(view.length());
+        if end.is_none_or(|end| end > buffer_len) {
+            return Err(SceneError::Data {
+                path: path.to_path_buf(),
+                resource: label("buffer view", view.index(), view.name()),
+                message: format!(
+                    "bytes {}..{} lie outside buffer {} ({buffer_len} bytes)",
+                    view.offset(),
+                    view.offset().saturating_add(view.length()),
+                    view.buffer().index()
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Check that the gltf crate's reader can read `accessor` completely and
+/// safely: component type and dimensions as expected, count ≥ 1, stride ≥
+/// element size, all elements (and sparse parts) inside their buffer views.
+fn check_accessor(
+    accessor: &gltf::Accessor,
+    semantic: &str,
+    types: &[DataType],
+    dimensions: Dimensions,
+) -> Result<(), String> {
+    let what = format!("{semantic} accessor {}", accessor.index());
+    if !types.contains(&accessor.data_type()) || accessor.dimensions() != dimensions {
+        return Err(format!(
+            "{what} is {:?} {:?}, radcache reads {dimensions:?} of {types:?}",
+            accessor.dimensions(),
+            accessor.data_type()
+        ));
+    }
+    let integer = !matches!(accessor.data_type(), DataType::F32);
+    if semantic.starts_with("TEXCOORD") && integer && !accessor.normalized() {
+        return Err(format!(
+            "{what} holds unnormalized integers (KHR_mesh_quantization is not supported)"
+        ));
+    }
+    let count = accessor.count();
+    let span = |what: &str, view: gltf::buffer::View, offset: usize, count: usize, size: usize| {
+        let stride = view.stride().unwrap_or(size);
+        if stride < size {
+            return Err(format!(
+                "{what}: byteStride {stride} is smaller than its {size}-byte elements"
+            ));
+        }
+        let end = count
+            .checked_sub(1)
+            .and_then(|last| stride.checked_mul(last))
+            .and_then(|bytes| bytes.checked_add(offset))
+            .and_then(|bytes| bytes.checked_add(size));
+        match end {
+            None => Err(format!("{what}: count {count} is invalid")),
+            Some(end) if end > view.length() => Err(format!(
+                "{what} needs bytes {offset}..{end} of buffer view {}, which has {} bytes (out of bounds)",
+                view.index(),
+                view.length()
+            )),
+            Some(_) => Ok(()),
+        }
+    };
+    match accessor.view() {
+        Some(view) => span(&what, view, accessor.offset(), count, accessor.size())?,
+        None if accessor.sparse().is_none() => return Err(format!("{what} has no bufferView")),
+        None if count == 0 => return Err(format!("{what}: count 0 is invalid")),
+        None => {}
+    }
+    if let Some(sparse) = accessor.sparse() {
+        let indices = sparse.indices();
+        span(
+            &format!("{what} sparse indices"),
+            indices.view(),
+            indices.offset(),
+            sparse.count(),
+            indices.index_type().size(),
+        )?;
+        let values = sparse.values();
+        span(
+            &format!("{what} sparse values"),
+            values.view(),
+            values.offset(),
+            sparse.count(),
+            accessor.size(),
+        )?;
+    }
+    Ok(())
+}
+
+/// The linear part of `m` and its normal matrix: cofactor · sign(det), i.e.
+/// the inverse transpose up to a positive factor (normals are normalised
+/// afterwards), defined even for singular matrices.
+fn normal_matrix(linear: Mat3) -> Mat3 {
+    let cofactor = Mat3::from_cols(
+        linear.y_axis.cross(linear.z_axis),
+        linear.z_axis.cross(linear.x_axis),
+        linear.x_axis.cross(linear.y_axis),
+    );
+    cofactor * linear.determinant().signum()
+}
+
+/// The rigid part of a world matrix: translation plus the rotation whose −Z
+/// is the matrix's −Z and whose +Y is the matrix's +Y orthonormalised
+/// against it. `None` for singular matrices.
+fn rigid_part(world: &Affine3A) -> Option<Affine3A> {
+    let z = world.matrix3.z_axis.normalize_or_zero();
+    let x = world.matrix3.y_axis.cross(z).normalize_or_zero();
+    if z == Vec3A::ZERO || x == Vec3A::ZERO {
+        return None;
+    }
+    let y = z.cross(x);
+    Some(Affine3A::from_cols(x, y, z, world.translation))
+}
+
+/// Whether the world-space triangle has zero area at f32 precision (module doc).
+#[inline]
+fn is_degenerate(p0: Vec3, p1: Vec3, p2: Vec3) -> bool {
+    let (e1, e2) = (p1 - p0, p2 - p0);
+    let area2 = e1.cross(e2).length_squared();
+    let threshold = DEGENERATE_SINE_SQUARED * e1.length_squared() * e2.length_squared();
+    // NaN (overflowing edges) counts as degenerate too.
+    area2.is_nan() || threshold.is_nan() || area2 <= threshold
+}
+
+/// Triangle list (as index triples) from a TRIANGLES / STRIP / FAN index list (§3.7.2.1).
+fn assemble_triangles(mode: Mode, indices: &[u32]) -> Result<Vec<[u32; 3]>, String> {
+    match mode {
+        Mode::Triangles => {
+            if indices.len() % 3 != 0 {
+                return Err(format!(
+                    "TRIANGLES with {} indices, not a multiple of 3",
+                    indices.len()
+                ));
+            }
+            Ok(indices
+                .chunks_exact(3)
+                .map(|t| [t[0], t[1], t[2]])
+                .collect())
+        }
+        Mode::TriangleStrip => Ok(indices
+            .windows(3)
+            .enumerate()
+            .map(|(i, w)| {
+                if i % 2 == 0 {
+                    [w[0], w[1], w[2]]
+                } else {
+                    [w[0], w[2], w[1]]
+                }
+            })
+            .collect()),
+        Mode::TriangleFan => Ok(match indices.split_first() {
+            Some((&first, rest)) => rest.windows(2).map(|w| [w[0], w[1], first]).collect(),
+            None => Vec::new(),
+        }),
+        _ => Ok(Vec::new()),
+    }
+}
+
+/// The glTF name of an unsupported primitive mode, `None` for triangle modes.
+fn unsupported_mode_name(mode: Mode) -> Option<&'static str> {
+    match mode {
+        Mode::Points => Some("POINTS"),
+        Mode::Lines => Some("LINES"),
+        Mode::LineLoop => Some("LINE_LOOP"),
+        Mode::LineStrip => Some("LINE_STRIP"),
+        Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan => None,
+    }
+}
+
+/// The first non-finite entry of `values`, as (vertex index, value text).
+fn first_non_finite<T: Copy + std::fmt::Debug>(
+    values: &[T],
+    finite: impl Fn(T) -> bool,
+) -> Option<(usize, String)> {
+    values
+        .iter()
+        .position(|&v| !finite(v))
+        .map(|i| (i, format!("{:?}", values[i])))
+}
+
+impl Loader<'_> {
+    // ---------------------------------------------------------------- materials
+
+    /// A glTF material with its extensions, textures decoded on first use.
+    fn convert_material(&mut self, material: &gltf::Material) -> Result<Material, SceneError> {
+        let index = material.index().unwrap_or(0);
+        let what = label("material", index, material.name());
+        let pbr = material.pbr_metallic_roughness();
+        let mut out = Material {
+            name: material
+                .name()
+                .map_or_else(|| format!("material {index}"), str::to_string),
+            base_color: Vec4::from(pbr.base_color_factor()),
+            base_color_texture: None,
+            metallic: pbr.metallic_factor(),
+            roughness: pbr.roughness_factor(),
+            metallic_roughness_texture: None,
+            emissive: Vec3::from(material.emissive_factor())
+                * material.emissive_strength().unwrap_or(1.0),
+            emissive_texture: None,
+            ior: material.ior().unwrap_or(1.5),
+            double_sided: material.double_sided(),
+            brdf_override: self.brdf_override(material, index)?,
+            ..Material::default()
+        };
+        out.base_color_texture = self.texture_ref(pbr.base_color_texture(), true, &what)?;
+        out.metallic_roughness_texture =
+            self.texture_ref(pbr.metallic_roughness_texture(), false, &what)?;
+        out.emissive_texture = self.texture_ref(material.emissive_texture(), true, &what)?;
+        if let Some(specular) = material.specular() {
+            out.specular_factor = specular.specular_factor();
+            out.specular_texture = self.texture_ref(specular.specular_texture(), false, &what)?;
+            out.specular_color = Vec3::from(specular.specular_color_factor());
+            out.specular_color_texture =
+                self.texture_ref(specular.specular_color_texture(), true, &what)?;
+        }
+        Ok(out)
+    }
+
+    /// The material `extras` key `"radcache_brdf"`, which must be a string.
+    fn brdf_override(
+        &self,
+        material: &gltf::Material,
+        index: usize,
+    ) -> Result<Option<String>, SceneError> {
+        let Some(raw) = material.extras() else {
+            return Ok(None);
+        };
+        let error = |message: String| SceneError::Material {
+            path: self.path.to_path_buf(),
+            material: index,
+            material_name: material.name().map(str::to_string),
+            message,
+        };
+        let extras: serde_json::Value = serde_json::from_str(raw.get())
+            .map_err(|e| error(format!("extras are not valid JSON: {e}")))?;
+        match extras.get("radcache_brdf") {
+            None => Ok(None),
+            Some(serde_json::Value::String(name)) => Ok(Some(name.clone())),
+            Some(other) => Err(error(format!(
+                "extras.radcache_brdf must be a string naming a BRDF, not {other}"
+            ))),
+        }
+    }
+
+    /// A texture reference with its KHR_texture_transform; decodes the texture
+    /// (in the given colour space) the first time it is used.
+    fn texture_ref(
+        &mut self,
+        info: Option<gltf::texture::Info>,
+        srgb: bool,
+        material: &str,
+    ) -> Result<Option<TextureRef>, SceneError> {
+        let Some(info) = info else { return Ok(None) };
+        let id = self.texture(&info.texture(), srgb, material)?;
+        let mut texcoord = info.tex_coord();
+        let (offset, rotation, scale) = match info.texture_transform() {
+            Some(transform) => {
+                texcoord = transform.tex_coord().unwrap_or(texcoord);
+                (transform.offset(), transform.rotation(), transform.scale())
+            }
+            None => ([0.0; 2], 0.0, [1.0; 2]),
+        };
+        Ok(Some(TextureRef::with_transform(
+            id,
+            texcoord,
+            Vec2::from(offset),
+            rotation,
+            Vec2::from(scale),
+        )))
+    }
+
+    /// Index into `scene.textures` of (glTF texture, colour space), decoding it if new.
+    fn texture(
+        &mut self,
+        texture: &gltf::Texture,
+        srgb: bool,
+        material: &str,
+    ) -> Result<u32, SceneError> {
+        if let Some(&id) = self.texture_ids.get(&(texture.index(), srgb)) {
+            return Ok(id);
+        }
+        let path = self.path;
+        let image = texture.source();
+        let resource = format!(
+            "{} (texture {}, used by {material})",
+            label("image", image.index(), image.name()),
+            texture.index()
+        );
+        let image_error = |message: String| SceneError::Image {
+            path: path.to_path_buf(),
+            resource: resource.clone(),
+            message,
+        };
+        let decoded = self.decoded_image(&image, &resource)?;
+        let (width, height) = (decoded.width as usize, decoded.height as usize);
+        let texels = convert_texels(decoded, srgb).map_err(image_error)?;
+        let sampler = texture.sampler();
+        let wrap = |mode| match mode {
+            gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
+            gltf::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+            gltf::texture::WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+        };
+        let out = Texture {
+            width,
+            height,
+            texels,
+            wrap_s: wrap(sampler.wrap_s()),
+            wrap_t: wrap(sampler.wrap_t()),
+            nearest: sampler.mag_filter() == Some(gltf::texture::MagFilter::Nearest),
+        };
+        let id = u32::try_from(self.scene.textures.len())
+            .map_err(|_| image_error("too many textures".into()))?;
+        self.scene.textures.push(out);
+        self.texture_ids.insert((texture.index(), srgb), id);
+        Ok(id)
+    }
+
+    /// The decoded pixels of a glTF image (decoded once, on first use).
+    fn decoded_image(
+        &mut self,
+        image: &gltf::Image,
+        resource: &str,
+    ) -> Result<&gltf::image::Data, SceneError> {
+        let (index, path) = (image.index(), self.path);
+        let image_error = |message: String| SceneError::Image {
+            path: path.to_path_buf(),
+            resource: resource.to_string(),
+            message,
+        };
+        if self.images.get(index).is_some_and(Option::is_none) {
+            // `gltf::Image::source` unwraps these two; check them first.
+            let json = self.document.as_json().images.get(index);
+            match json.map(|j| {
+                (
+                    j.buffer_view.is_some(),
+                    j.uri.is_some(),
+                    j.mime_type.is_some(),
+                )
+            }) {
+                Some((true, _, false)) => {
+                    return Err(image_error("bufferView image without mimeType".into()))
+                }
+                Some((false, false, _)) => {
+                    return Err(image_error("image has neither uri nor bufferView".into()))
+                }
+                Some(_) => {}
+                None => return Err(image_error("image index out of range".into())),
+            }
+            let location = self.image_locations.get(index).cloned().flatten();
+            let data =
+                gltf::image::Data::from_source(image.source(), Some(&self.folder), self.buffers)
+                    .map_err(|error| match (error, location) {
+                        (gltf::Error::Io(cause), Some(Location::File(file))) => {
+                            SceneError::ExternalFile {
+                                path: path.to_path_buf(),
+                                resource: resource.to_string(),
+                                file,
+                                cause,
+                            }
+                        }
+                        (error, _) => image_error(format!(
+                            "cannot decode: {}",
+                            error.to_string().replace('\n', " ")
+                        )),
+                    })?;
+            if let Some(slot) = self.images.get_mut(index) {
+                *slot = Some(data);
+            }
+        }
+        self.images
+            .get(index)
+            .and_then(Option::as_ref)
+            .ok_or_else(|| image_error("image index out of range".into()))
+    }
+
+    // ---------------------------------------------------------------- hierarchy
+
+    /// Visit the chosen scene's nodes depth first, composing world transforms.
+    fn load_hierarchy(&mut self) -> Result<(), SceneError> {
+        let (document, path) = (self.document, self.path);
+        // The `scene` property, else scene 0, else every node that is no node's child.
+        let roots: Vec<gltf::Node> = match document
+            .default_scene()
+            .or_else(|| document.scenes().next())
+        {
+            Some(scene) => scene.nodes().collect(),
+            None => {
+                let mut is_child = vec![false; document.nodes().len()];
+                for child in document.nodes().flat_map(|node| node.children()) {
+                    if let Some(flag) = is_child.get_mut(child.index()) {
+                        *flag = true;
+                    }
+                }
+                document
+                    .nodes()
+                    .filter(|node| !is_child.get(node.index()).copied().unwrap_or(false))
+                    .collect()
+            }
+        };
+        let mut visited = vec![false; document.nodes().len()];
+        let mut stack: Vec<(gltf::Node, Affine3A)> = roots
+            .into_iter()
+            .rev()
+            .map(|node| (node, Affine3A::IDENTITY))
+            .collect();
+        while let Some((node, parent)) = stack.pop() {
+            let node_error = |message: String| SceneError::Node {
+                path: path.to_path_buf(),
+                node: node.index(),
+                node_name: node.name().map(str::to_string),
+                message,
+            };
+            match visited.get_mut(node.index()) {
+                Some(seen) if !*seen => *seen = true,
+                _ => {
+                    return Err(node_error(
+                        "reached twice in the hierarchy (a cycle or a node with two parents; glTF §3.5.3)".into(),
+                    ))
+                }
+            }
+            let world = parent * local_transform(&node).map_err(node_error)?;
+            if let Some(mesh) = node.mesh() {
+                self.add_mesh(&mesh, &world)?;
+            }
+            if let Some(camera) = node.camera() {
+                self.add_camera(&camera, &world).map_err(node_error)?;
+            }
+            if let Some(light) = node.light() {
+                self.add_light(&light, &world).map_err(node_error)?;
+            }
+            let children: Vec<gltf::Node> = node.children().collect();
+            stack.extend(children.into_iter().rev().map(|child| (child, world)));
+        }
+        Ok(())
+    }
+
+    /// A perspective camera with the rigid part of its node's transform.
+    fn add_camera(&mut self, camera: &gltf::Camera, world: &Affine3A) -> Result<(), String> {
+        match camera.projection() {
+            gltf::camera::Projection::Orthographic(_) => {
+                self.scene.stats.orthographic_cameras_skipped += 1
+            }
+            gltf::camera::Projection::Perspective(perspective) => {
+                let yfov = perspective.yfov();
+                if !(yfov > 0.0 && yfov < std::f32::consts::PI) {
+                    return Err(format!(
+                        "camera {}: yfov {yfov} is not in (0, π)",
+                        camera.index()
+                    ));
+                }
+                let world_from_camera = rigid_part(world)
+                    .ok_or_else(|| format!("camera {}: singular node transform", camera.index()))?;
+                self.scene.cameras.push(Camera {
+                    world_from_camera,
+                    yfov,
+                    aspect_ratio: perspective.aspect_ratio(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// A KHR_lights_punctual light at the node's origin, shining down its −Z.
+    fn add_light(
+        &mut self,
+        light: &gltf::khr_lights_punctual::Light,
+        world: &Affine3A,
+    ) -> Result<(), String> {
+        let rigid = rigid_part(world)
+            .ok_or_else(|| format!("light {}: singular node transform", light.index()))?;
+        let position = Vec3::from(rigid.translation);
+        let direction = Vec3::from(-rigid.matrix3.z_axis);
+        let intensity = Vec3::from(light.color()) * light.intensity();
+        if !intensity.is_finite() {
+            return Err(format!(
+                "light {}: colour × intensity is not finite",
+                light.index()
+            ));
+        }
+        self.scene.lights.push(match light.kind() {
+            gltf::khr_lights_punctual::Kind::Point => PunctualLight::Point {
+                position,
+                intensity,
+            },
+            gltf::khr_lights_punctual::Kind::Directional => PunctualLight::Directional {
+                direction,
+                irradiance: intensity,
+            },
+            gltf::khr_lights_punctual::Kind::Spot {
+                inner_cone_angle,
+                outer_cone_angle,
+            } => PunctualLight::Spot {
+                position,
+                direction,
+                intensity,
+                cos_inner: inner_cone_angle.cos(),
+                cos_outer: outer_cone_angle.cos(),
+            },
+        });
+        Ok(())
+    }
+
+    // ---------------------------------------------------------------- meshes
+
+    /// Every primitive of a mesh instance, in world space.
+    fn add_mesh(&mut self, mesh: &gltf::Mesh, world: &Affine3A) -> Result<(), SceneError> {
+        for primitive in mesh.primitives() {
+            self.add_primitive(mesh, &primitive, world)?;
+        }
+        Ok(())
+    }
+
+    /// The material index a primitive's triangles get (appending the default
+    /// material once if the primitive has none).
+    fn material_index(&mut self, primitive: &gltf::Primitive) -> u32 {
+        if let Some(index) = primitive.material().index() {
+            return index as u32;
+        }
+        *self.default_material.get_or_insert_with(|| {
+            self.scene.materials.push(Material::default());
+            (self.scene.materials.len() - 1) as u32
+        })
+    }
+
+    /// One primitive: read and check its attributes, build triangles, append.
+    fn add_primitive(
+        &mut self,
+        mesh: &gltf::Mesh,
+        primitive: &gltf::Primitive,
+        world: &Affine3A,
+    ) -> Result<(), SceneError> {
+        let path = self.path;
+        let error = |message: String| SceneError::Primitive {
+            path: path.to_path_buf(),
+            mesh: mesh.index(),
+            mesh_name: mesh.name().map(str::to_string),
+            primitive: primitive.index(),
+            message,
+        };
+        self.scene.stats.primitives += 1;
+        if let Some(mode) = unsupported_mode_name(primitive.mode()) {
+            return Err(SceneError::UnsupportedMode {
+                path: path.to_path_buf(),
+                mesh: mesh.index(),
+                mesh_name: mesh.name().map(str::to_string),
+                primitive: primitive.index(),
+                mode,
+            });
+        }
+
+        // Read the attributes, each bounds-checked before the reader runs.
+        let mut attributes = read_attributes(primitive, self.buffers).map_err(error)?;
+        // Triangle list from the indices (checked) and the mode.
+        let vertex_count = attributes.positions.len();
+        let indices = match attributes.indices.take() {
+            Some(indices) => indices,
+            None => (0..vertex_count as u32).collect(),
+        };
+        if let Some((at, &index)) = indices
+            .iter()
+            .enumerate()
+            .find(|&(_, &i)| i as usize >= vertex_count)
+        {
+            return Err(error(format!(
+                "index {index} at position {at} is out of range ({vertex_count} vertices)"
+            )));
+        }
+        let triangles = assemble_triangles(primitive.mode(), &indices).map_err(error)?;
+        // World space, degenerate triangles dropped, counter-clockwise kept.
+        let geometry = WorldPrimitive::new(attributes, &triangles, world).map_err(error)?;
+        self.scene.stats.degenerate_triangles_skipped += triangles.len() - geometry.triangles.len();
+        // Append to the scene mesh.
+        let material = self.material_index(primitive);
+        geometry
+            .append_to(&mut self.scene.mesh, material)
+            .map_err(error)?;
+        Ok(())
+    }
+}
+
+/// Unit normal of a stored triangle from its counter-clockwise winding.
+fn face_normal(positions: &[Vec3], [a, b, c]: [u32; 3]) -> Vec3 {
+    let p = |i: u32| positions.get(i as usize).copied().unwrap_or(Vec3::ZERO);
+    (p(b) - p(a)).cross(p(c) - p(a)).normalize_or_zero()
+}
+
+/// A primitive's geometry in world space, with its kept triangles.
+struct WorldPrimitive {
+    positions: Vec<Vec3>,
+    /// Unit normals (zero where the file's normal was zero), `None` without NORMAL.
+    normals: Option<Vec<Vec3>>,
+    uvs: Option<Vec<Vec2>>,
+    /// Non-degenerate triangles, counter-clockwise in world space.
+    triangles: Vec<[u32; 3]>,
+}
+
+impl WorldPrimitive {
+    /// Transform `attributes` by `world` (normals by the inverse transpose),
+    /// reverse the winding if `world` mirrors, and drop degenerate triangles.
+    /// The indices of `triangles` must be in range.
+    fn new(
+        attributes: Attributes,
+        triangles: &[[u32; 3]],
+        world: &Affine3A,
+    ) -> Result<WorldPrimitive, String> {
+        let positions: Vec<Vec3> = attributes
+            .positions
+            .iter()
+            .map(|&p| world.transform_point3(p))
+            .collect();
+        if let Some((vertex, value)) = first_non_finite(&positions, Vec3::is_finite) {
+            return Err(format!(
+                "POSITION of vertex {vertex} is not finite after the node transform ({value})"
+            ));
+        }
+        let linear = Mat3::from(world.matrix3);
+        let flip = linear.determinant() < 0.0;
+        let normal_matrix = normal_matrix(linear);
+        let normals = attributes.normals.map(|normals| {
+            normals
+                .iter()
+                .map(|&n| (normal_matrix * n).normalize_or_zero())
+                .collect()
+        });
+        let corner = |i: u32| positions.get(i as usize).copied();
+        let mut kept = Vec::with_capacity(triangles.len());
+        for &[a, b, c] in triangles {
+            let [a, b, c] = if flip { [a, c, b] } else { [a, b, c] };
+            let (Some(pa), Some(pb), Some(pc)) = (corner(a), corner(b), corner(c)) else {
+                return Err("index out of range".into());
+            };
+            if a != b && b != c && a != c && !is_degenerate(pa, pb, pc) {
+                kept.push([a, b, c]);
+            }
+        }
+        Ok(WorldPrimitive {
+            positions,
+            normals,
+            uvs: attributes.uvs,
+            triangles: kept,
+        })
+    }
+
+    /// Append to `mesh`: shared vertices when the file has normals, else flat
+    /// normals with three vertices of its own per triangle (§3.7.2.1).
+    fn append_to(&self, mesh: &mut TriangleMesh, material: u32) -> Result<(), String> {
+        let uv = |i: u32| {
+            self.uvs
+                .as_ref()
+                .and_then(|uvs| uvs.get(i as usize).copied())
+                .unwrap_or(Vec2::ZERO)
+        };
+        let new_vertices = match self.normals {
+            Some(_) => self.positions.len(),
+            None => 3 * self.triangles.len(),
+        };
+        let base = mesh.positions.len();
+        if base
+            .checked_add(new_vertices)
+            .is_none_or(|n| n > u32::MAX as usize)
+        {
+            return Err("the scene has more than 2³² vertices".into());
+        }
+        let base = base as u32;
+        match &self.normals {
+            Some(normals) => {
+                mesh.positions.extend_from_slice(&self.positions);
+                mesh.normals.extend_from_slice(normals);
+                mesh.uvs.extend((0..self.positions.len() as u32).map(uv));
+                for &[a, b, c] in &self.triangles {
+                    let triangle = [base + a, base + b, base + c];
+                    mesh.indices.push(triangle);
+                    mesh.material.push(material);
+                    // A zero normal (valid in no spec, written by some exporters)
+                    // takes the face normal of its first triangle.
+                    let face = face_normal(&mesh.positions, triangle);
+                    for vertex in triangle {
+                        if let Some(n) = mesh.normals.get_mut(vertex as usize) {
+                            if *n == Vec3::ZERO {
+                                *n = face;
+                            }
+                        }
+                    }
+                }
+            }
+            None => {
+                for (t, &[a, b, c]) in self.triangles.iter().enumerate() {
+                    let first = base + 3 * t as u32;
+                    let corners = [a, b, c].map(|i| {
+                        self.positions
+                            .get(i as usize)
+                            .copied()
+                            .unwrap_or(Vec3::ZERO)
+                    });
+                    mesh.positions.extend_from_slice(&corners);
+                    let face = face_normal(&mesh.positions, [first, first + 1, first + 2]);
+                    mesh.normals.extend_from_slice(&[face; 3]);
+                    mesh.uvs.extend([a, b, c].map(uv));
+                    mesh.indices.push([first, first + 1, first + 2]);
+                    mesh.material.push(material);
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A node's local transform (matrix, or T·R·S with the rotation normalised).
+fn local_transform(node: &gltf::Node) -> Result<Affine3A, String> {
+    let matrix = match node.transform() {
+        gltf::scene::Transform::Matrix { matrix } => Mat4::from_cols_array_2d(&matrix),
+        gltf::scene::Transform::Decomposed {
+            translation,
+            rotation,
+            scale,
+        } => {
+            let rotation = Quat::from_array(rotation);
+            let length = rotation.length();
+            if !(length > 0.0 && length.is_finite()) {
+                return Err(format!(
+                    "rotation quaternion {rotation:?} cannot be normalised"
+                ));
+            }
+            Mat4::from_scale_rotation_translation(
+                Vec3::from(scale),
+                rotation / length,
+                Vec3::from(translation),
+            )
+        }
+    };
+    if !matrix.is_finite() {
+        return Err("transform is not finite".into());
+    }
+    Ok(Affine3A::from_mat4(matrix))
+}
+
+/// A primitive's attributes in local space, checked.
+struct Attributes {
+    positions: Vec<Vec3>,
+    normals: Option<Vec<Vec3>>,
+    uvs: Option<Vec<Vec2>>,
+    indices: Option<Vec<u32>>,
+}
+
+/// Read POSITION, NORMAL, TEXCOORD_0 and the indices with the gltf crate's
+/// reader after [`check_accessor`]; check counts and finiteness.
+fn read_attributes(
+    primitive: &gltf::Primitive,
+    buffers: &[gltf::buffer::Data],
+) -> Result<Attributes, String> {
+    let position_accessor = primitive
+        .get(&Semantic::Positions)
+        .ok_or("no POSITION attribute")?;
+    check_accessor(
+        &position_accessor,
+        "POSITION",
+        &[DataType::F32],
+        Dimensions::Vec3,
+    )?;
+    let normal_accessor = primitive.get(&Semantic::Normals);
+    if let Some(accessor) = &normal_accessor {
+        check_accessor(accessor, "NORMAL", &[DataType::F32], Dimensions::Vec3)?;
+    }
+    let uv_accessor = primitive.get(&Semantic::TexCoords(0));
+    if let Some(accessor) = &uv_accessor {
+        check_accessor(
+            accessor,
+            "TEXCOORD_0",
+            &[DataType::F32, DataType::U8, DataType::U16],
+            Dimensions::Vec2,
+        )?;
+    }
+    let index_accessor = primitive.indices();
+    if let Some(accessor) = &index_accessor {
+        check_accessor(
+            accessor,
+            "indices",
+            &[DataType::U8, DataType::U16, DataType::U32],
+            Dimensions::Scalar,
+        )?;
+    }
+
+    let reader = primitive.reader(|buffer| buffers.get(buffer.index()).map(|data| &data.0[..]));
+    let vertex_count = position_accessor.count();
+    // The reader yields nothing or fewer elements on data it cannot read: treat as an error.
+    let complete = |name: &str, accessor: &gltf::Accessor, read: usize| {
+        if read == accessor.count() {
+            Ok(())
+        } else {
+            Err(format!(
+                "{name} accessor {}: read {read} of {} elements",
+                accessor.index(),
+                accessor.count()
+            ))
+        }
+    };
+    let same_count = |name: &str, accessor: &gltf::Accessor| {
+        if accessor.count() == vertex_count {
+            Ok(())
+        } else {
+            Err(format!(
+                "{name} has {} elements but POSITION has {vertex_count}",
+                accessor.count()
+            ))
+        }
+    };
+
+    let positions: Vec<Vec3> = reader
+        .read_positions()
+        .into_iter()
+        .flatten()
+        .map(Vec3::from)
+        .collect();
+    complete("POSITION", &position_accessor, positions.len())?;
+    if let Some((vertex, value)) = first_non_finite(&positions, Vec3::is_finite) {
+        return Err(format!(
+            "POSITION of vertex {vertex} is not finite ({value})"
+        ));
+    }
+    let normals = match &normal_accessor {
+        Some(accessor) => {
+            same_count("NORMAL", accessor)?;
+            let normals: Vec<Vec3> = reader
+                .read_normals()
+                .into_iter()
+                .flatten()
+                .map(Vec3::from)
+                .collect();
+            complete("NORMAL", accessor, normals.len())?;
+            if let Some((vertex, value)) = first_non_finite(&normals, Vec3::is_finite) {
+                return Err(format!("NORMAL of vertex {vertex} is not finite ({value})"));
+            }
+            Some(normals)
+        }
+        None => None,
+    };
+    let uvs = match &uv_accessor {
+        Some(accessor) => {
+            same_count("TEXCOORD_0", accessor)?;
+            let uvs: Vec<Vec2> = reader
+                .read_tex_coords(0)
+                .into_iter()
+                .flat_map(|uvs| uvs.into_f32())
+                .map(Vec2::from)
+                .collect();
+            complete("TEXCOORD_0", accessor, uvs.len())?;
+            if let Some((vertex, value)) = first_non_finite(&uvs, Vec2::is_finite) {
+                return Err(format!(
+                    "TEXCOORD_0 of vertex {vertex} is not finite ({value})"
+                ));
+            }
+            Some(uvs)
+        }
+        None => None,
+    };
+    let indices = match &index_accessor {
+        Some(accessor) => {
+            let indices: Vec<u32> = reader
+                .read_indices()
+                .into_iter()
+                .flat_map(|i| i.into_u32())
+                .collect();
+            complete("indices", accessor, indices.len())?;
+            Some(indices)
+        }
+        None => None,
+    };
+    Ok(Attributes {
+        positions,
+        normals,
+        uvs,
+        indices,
+    })
+}
+
+/// Decoded image pixels to linear RGBA texels (sRGB colour channels decoded
+/// when `srgb`; alpha and float images stay as stored).
+fn convert_texels(image: &gltf::image::Data, srgb: bool) -> Result<Vec<Vec4>, String> {
+    use gltf::image::Format;
+    let (channels, bytes_per_channel) = match image.format {
+        Format::R8 => (1, 1),
+        Format::R8G8 => (2, 1),
+        Format::R8G8B8 => (3, 1),
+        Format::R8G8B8A8 => (4, 1),
+        Format::R16 => (1, 2),
+        Format::R16G16 => (2, 2),
+        Format::R16G16B16 => (3, 2),
+        Format::R16G16B16A16 => (4, 2),
+        Format::R32G32B32FLOAT => (3, 4),
+        Format::R32G32B32A32FLOAT => (4, 4),
+    };
+    let pixel_count = (image.width as usize)
+        .checked_mul(image.height as usize)
+        .filter(|&n| n > 0)
+        .ok_or_else(|| format!("unusable image size {}×{}", image.width, image.height))?;
+    let pixel_bytes = channels * bytes_per_channel;
+    if pixel_count.checked_mul(pixel_bytes) != Some(image.pixels.len()) {
+        return Err(format!(
+            "{} bytes of pixels for a {}×{} {:?} image",
+            image.pixels.len(),
+            image.width,
+            image.height,
+            image.format
+        ));
+    }
+    // Channel values in [0, 1] (floats as stored); the decoders give native-endian samples.
+    let to_linear: [f32; 256] = std::array::from_fn(|v| srgb_to_linear(v as f32 / 255.0));
+    let channel = |bytes: &[u8], colour: bool| -> f32 {
+        match *bytes {
+            [v] if colour && srgb => to_linear[v as usize],
+            [v] => v as f32 / 255.0,
+            [a, b] => {
+                let v = u16::from_ne_bytes([a, b]) as f32 / 65535.0;
+                if colour && srgb {
+                    srgb_to_linear(v)
+                } else {
+                    v
+                }
+            }
+            [a, b, c, d] => f32::from_ne_bytes([a, b, c, d]),
+            _ => 0.0,
+        }
+    };
+    Ok(image
+        .pixels
+        .chunks_exact(pixel_bytes)
+        .map(|pixel| {
+            let mut samples = pixel.chunks_exact(bytes_per_channel);
+            let mut next = |colour| samples.next().map_or(1.0, |bytes| channel(bytes, colour));
+            match channels {
+                1 | 2 => {
+                    let grey = next(true);
+                    Vec4::new(grey, grey, grey, next(false))
+                }
+                _ => Vec4::new(next(true), next(true), next(true), next(false)),
+            }
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn strip_and_fan_winding_follow_the_spec() {
+        // §3.7.2.1: strip p_i = {v_i, v_{i+(1+i%2)}, v_{i+(2-i%2)}}, fan p_i = {v_{i+1}, v_{i+2}, v_0}.
+        let strip = assemble_triangles(Mode::TriangleStrip, &[0, 1, 2, 3, 4]).unwrap();
+        assert_eq!(strip, vec![[0, 1, 2], [1, 3, 2], [2, 3, 4]]);
+        let fan = assemble_triangles(Mode::TriangleFan, &[0, 1, 2, 3]).unwrap();
+        assert_eq!(fan, vec![[1, 2, 0], [2, 3, 0]]);
+        assert!(assemble_triangles(Mode::Triangles, &[0, 1]).is_err());
+        assert!(assemble_triangles(Mode::TriangleStrip, &[0, 1])
+            .unwrap()
+            .is_empty());
+    }
+
+    #[test]
+    fn percent_decoding_matches_urlencoding() {
+        assert_eq!(percent_decode("a%20b.bin").as_deref(), Some("a b.bin"));
+        assert_eq!(percent_decode("100%.bin").as_deref(), Some("100%.bin"));
+        assert_eq!(percent_decode("%2e%2E/x").as_deref(), Some("../x"));
+        assert_eq!(percent_decode("%FF.bin"), None);
+    }
+
+    #[test]
+    fn uri_checks() {
+        let (path, folder) = (Path::new("s/scene.gltf"), Path::new("s"));
+        let strict = LoadOptions::default();
+        let ok = |uri: &str| resolve_uri(path, folder, "buffer 0", uri, &strict).is_ok();
+        assert!(ok("data:application/octet-stream;base64,AAAA"));
+        assert!(ok("a/../b.bin"));
+        assert!(ok("./sub/b.bin"));
+        assert!(!ok("../b.bin"));
+        assert!(!ok("a/../../b.bin"));
+        assert!(!ok("%2e%2e/b.bin"));
+        assert!(!ok("/etc/passwd"));
+        assert!(!ok("file:///etc/passwd"));
+        assert!(!ok("http://example.com/b.bin"));
+        let lax = LoadOptions {
+            allow_external_uris: true,
+        };
+        assert!(resolve_uri(path, folder, "buffer 0", "../b.bin", &lax).is_ok());
+    }
+
+    #[test]
+    fn degenerate_test_is_scale_free() {
+        for scale in [1e-6f32, 1.0, 1e6] {
+            let (a, b, c) = (Vec3::ZERO, Vec3::X * scale, Vec3::Y * scale);
+            assert!(!is_degenerate(a, b, c));
+            assert!(is_degenerate(a, b, b * 2.0));
+            assert!(is_degenerate(a, a, c));
+        }
+    }
+
+    #[test]
+    fn rigid_part_removes_scale_and_keeps_view_direction() {
+        let world = Affine3A::from_scale_rotation_translation(
+            Vec3::new(2.0, -3.0, 0.5),
+            Quat::from_rotation_y(0.3),
+            Vec3::new(1.0, 2.0, 3.0),
+        );
+        let rigid = rigid_part(&world).unwrap();
+        let m = Mat3::from(rigid.matrix3);
+        assert!((m.determinant() - 1.0).abs() < 1e-5);
+        assert!((m * Mat3::from(rigid.matrix3).transpose() - Mat3::IDENTITY)
+            .abs_diff_eq(Mat3::ZERO, 1e-5));
+        let z = Vec3::from(world.matrix3.z_axis).normalize();
+        assert!((Vec3::from(rigid.matrix3.z_axis) - z).length() < 1e-6);
+        assert_eq!(Vec3::from(rigid.translation), Vec3::new(1.0, 2.0, 3.0));
+    }
 }

@@ -57,12 +57,22 @@ pub struct Scene {
 /// `environment` replaces the default lighting: without it, a scene with no
 /// light at all gets a uniform white environment of radiance
 /// [`DEFAULT_ENVIRONMENT_RADIANCE`].
-pub fn load(path: &Path, options: &SceneOptions, environment: Option<Environment>) -> Result<Scene, SceneError> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
+pub fn load(
+    path: &Path,
+    options: &SceneOptions,
+    environment: Option<Environment>,
+) -> Result<Scene, SceneError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
     let desc = match ext.as_deref() {
-        Some("gltf") | Some("glb") => {
-            gltf::load_gltf(path, &gltf::LoadOptions { allow_external_uris: options.allow_external_uris })?
-        }
+        Some("gltf") | Some("glb") => gltf::load_gltf(
+            path,
+            &gltf::LoadOptions {
+                allow_external_uris: options.allow_external_uris,
+            },
+        )?,
         _ => {
             return Err(SceneError::Invalid {
                 path: path.to_path_buf(),
@@ -71,29 +81,53 @@ pub fn load(path: &Path, options: &SceneOptions, environment: Option<Environment
         }
     };
     if desc.mesh.indices.is_empty() {
-        return Err(SceneError::Invalid { path: path.to_path_buf(), message: "scene has no triangles to render".into() });
+        return Err(SceneError::Invalid {
+            path: path.to_path_buf(),
+            message: "scene has no triangles to render".into(),
+        });
     }
     Ok(Scene::from_description(path, desc, environment))
 }
 
 impl Scene {
     /// Build the acceleration structure and lights for a loaded description.
-    pub fn from_description(path: &Path, desc: SceneDescription, environment: Option<Environment>) -> Scene {
-        let SceneDescription { mesh, materials, textures, lights: punctual, cameras, stats } = desc;
+    pub fn from_description(
+        path: &Path,
+        desc: SceneDescription,
+        environment: Option<Environment>,
+    ) -> Scene {
+        let SceneDescription {
+            mesh,
+            materials,
+            textures,
+            lights: punctual,
+            cameras,
+            stats,
+        } = desc;
         let triangles: Vec<[Vec3; 3]> = mesh
             .indices
             .iter()
-            .map(|i| [mesh.positions[i[0] as usize], mesh.positions[i[1] as usize], mesh.positions[i[2] as usize]])
+            .map(|i| {
+                [
+                    mesh.positions[i[0] as usize],
+                    mesh.positions[i[1] as usize],
+                    mesh.positions[i[2] as usize],
+                ]
+            })
             .collect();
         let start = Instant::now();
         let (accel, _) = Accel::build(&triangles);
         let bvh_seconds = start.elapsed().as_secs_f64();
 
-        let (lo, hi) = mesh
-            .positions
-            .iter()
-            .fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
-        let (center, radius) = if lo.x <= hi.x { (0.5 * (lo + hi), 0.5 * (hi - lo).length()) } else { (Vec3::ZERO, 1.0) };
+        let (lo, hi) = mesh.positions.iter().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+        );
+        let (center, radius) = if lo.x <= hi.x {
+            (0.5 * (lo + hi), 0.5 * (hi - lo).length())
+        } else {
+            (Vec3::ZERO, 1.0)
+        };
 
         let has_emitter = mesh.indices.iter().enumerate().any(|(i, _)| {
             let m = &materials[mesh.material[i] as usize];
@@ -101,7 +135,9 @@ impl Scene {
         });
         let default_environment = environment.is_none() && !has_emitter && punctual.is_empty();
         let environment = if default_environment {
-            Some(Environment::Uniform(Rgb::splat(DEFAULT_ENVIRONMENT_RADIANCE)))
+            Some(Environment::Uniform(Rgb::splat(
+                DEFAULT_ENVIRONMENT_RADIANCE,
+            )))
         } else {
             environment
         };
@@ -124,15 +160,28 @@ impl Scene {
 
     /// The render camera: glTF camera `index` (default: the first), or a camera
     /// framing the scene bounds when the scene has none.
-    pub fn camera(&self, index: Option<usize>, width: usize, height: usize) -> Result<PerspectiveCamera, SceneError> {
+    pub fn camera(
+        &self,
+        index: Option<usize>,
+        width: usize,
+        height: usize,
+    ) -> Result<PerspectiveCamera, SceneError> {
         match (index, self.cameras.first()) {
-            (None, None) => Ok(PerspectiveCamera::framing(self.center, self.radius, width, height)),
+            (None, None) => Ok(PerspectiveCamera::framing(
+                self.center,
+                self.radius,
+                width,
+                height,
+            )),
             (None, Some(c)) => Ok(PerspectiveCamera::new(c, width, height)),
             (Some(i), _) => match self.cameras.get(i) {
                 Some(c) => Ok(PerspectiveCamera::new(c, width, height)),
                 None => Err(SceneError::Invalid {
                     path: self.path.clone(),
-                    message: format!("--camera {i}: the scene has {} perspective camera(s)", self.cameras.len()),
+                    message: format!(
+                        "--camera {i}: the scene has {} perspective camera(s)",
+                        self.cameras.len()
+                    ),
                 }),
             },
         }
@@ -145,10 +194,16 @@ impl Scene {
         let idx = self.mesh.indices[h.triangle as usize];
         let (i0, i1, i2) = (idx[0] as usize, idx[1] as usize, idx[2] as usize);
         let b0 = 1.0 - h.b1 - h.b2;
-        let (p0, p1, p2) = (self.mesh.positions[i0], self.mesh.positions[i1], self.mesh.positions[i2]);
+        let (p0, p1, p2) = (
+            self.mesh.positions[i0],
+            self.mesh.positions[i1],
+            self.mesh.positions[i2],
+        );
         let p = p0 * b0 + p1 * h.b1 + p2 * h.b2;
         let ng = (p1 - p0).cross(p2 - p0).normalize();
-        let ns = self.mesh.normals[i0] * b0 + self.mesh.normals[i1] * h.b1 + self.mesh.normals[i2] * h.b2;
+        let ns = self.mesh.normals[i0] * b0
+            + self.mesh.normals[i1] * h.b1
+            + self.mesh.normals[i2] * h.b2;
         let ns = ns.try_normalize().unwrap_or(ng);
         let uv = self.mesh.uvs[i0] * b0 + self.mesh.uvs[i1] * h.b1 + self.mesh.uvs[i2] * h.b2;
         Some(SurfaceHit {
