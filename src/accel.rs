@@ -41,14 +41,32 @@ impl WatertightRay {
     #[inline]
     fn new(origin: Vec3, dir: Vec3) -> WatertightRay {
         let a = dir.abs();
-        let kz = if a.x > a.y { if a.x > a.z { 0 } else { 2 } } else if a.y > a.z { 1 } else { 2 };
+        let kz = if a.x > a.y {
+            if a.x > a.z {
+                0
+            } else {
+                2
+            }
+        } else if a.y > a.z {
+            1
+        } else {
+            2
+        };
         let mut kx = (kz + 1) % 3;
         let mut ky = (kx + 1) % 3;
         // Swap to preserve winding direction of the triangles.
         if dir[kz] < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
-        WatertightRay { origin, kx, ky, kz, sx: dir[kx] / dir[kz], sy: dir[ky] / dir[kz], sz: 1.0 / dir[kz] }
+        WatertightRay {
+            origin,
+            kx,
+            ky,
+            kz,
+            sx: dir[kx] / dir[kz],
+            sy: dir[ky] / dir[kz],
+            sz: 1.0 / dir[kz],
+        }
     }
 
     /// Returns (t, b0, b1, b2) for a hit with 0 < t < tmax.
@@ -113,17 +131,35 @@ impl Accel {
     pub fn build(triangles: &[[Vec3; 3]]) -> (Accel, Duration) {
         let tris: Vec<Triangle> = triangles
             .iter()
-            .map(|t| Triangle { v0: Vec3A::from(t[0]), v1: Vec3A::from(t[1]), v2: Vec3A::from(t[2]) })
+            .map(|t| Triangle {
+                v0: Vec3A::from(t[0]),
+                v1: Vec3A::from(t[1]),
+                v2: Vec3A::from(t[2]),
+            })
             .collect();
         let mut core = Duration::default();
         let bvh = if tris.is_empty() {
             CwBvh::default()
         } else {
-            obvhs::cwbvh::builder::build_cwbvh_from_tris(&tris, BvhBuildParams::medium_build(), &mut core)
+            obvhs::cwbvh::builder::build_cwbvh_from_tris(
+                &tris,
+                BvhBuildParams::medium_build(),
+                &mut core,
+            )
         };
         let original_index: Vec<u32> = bvh.primitive_indices.clone();
-        let vertices = original_index.iter().map(|&i| triangles[i as usize]).collect();
-        (Accel { bvh, vertices, original_index }, core)
+        let vertices = original_index
+            .iter()
+            .map(|&i| triangles[i as usize])
+            .collect();
+        (
+            Accel {
+                bvh,
+                vertices,
+                original_index,
+            },
+            core,
+        )
     }
 
     /// Closest hit along `ray` with 0 < t < ray.tmax.
@@ -135,9 +171,11 @@ impl Accel {
         let wt = WatertightRay::new(ray.origin, ray.dir);
         let bray = obvhs::ray::Ray::new(ray.origin.into(), ray.dir.into(), 0.0, ray.tmax);
         let mut hit = RayHit::none();
-        let found = self.bvh.ray_traverse(bray, &mut hit, |r, id| match wt.intersect(&self.vertices[id], r.tmax) {
-            Some((t, ..)) => t,
-            None => f32::INFINITY,
+        let found = self.bvh.ray_traverse(bray, &mut hit, |r, id| {
+            match wt.intersect(&self.vertices[id], r.tmax) {
+                Some((t, ..)) => t,
+                None => f32::INFINITY,
+            }
         });
         if !found {
             return None;
@@ -145,7 +183,12 @@ impl Accel {
         let id = hit.primitive_id as usize;
         // Recompute barycentrics of the winner only.
         let (t, _, b1, b2) = wt.intersect(&self.vertices[id], ray.tmax)?;
-        Some(TriangleHit { triangle: self.original_index[id], t, b1, b2 })
+        Some(TriangleHit {
+            triangle: self.original_index[id],
+            t,
+            b1,
+            b2,
+        })
     }
 
     /// True if anything lies along `ray` with 0 < t < ray.tmax.
@@ -156,9 +199,11 @@ impl Accel {
         }
         let wt = WatertightRay::new(ray.origin, ray.dir);
         let bray = obvhs::ray::Ray::new(ray.origin.into(), ray.dir.into(), 0.0, ray.tmax);
-        !self.bvh.ray_traverse_miss(bray, |r, id| match wt.intersect(&self.vertices[id], r.tmax) {
-            Some((t, ..)) => t,
-            None => f32::INFINITY,
+        !self.bvh.ray_traverse_miss(bray, |r, id| {
+            match wt.intersect(&self.vertices[id], r.tmax) {
+                Some((t, ..)) => t,
+                None => f32::INFINITY,
+            }
         })
     }
 
@@ -182,8 +227,16 @@ mod tests {
     #[test]
     fn shared_edge_is_watertight() {
         let q = [
-            [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(1.0, 1.0, 0.0)],
-            [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)],
+            [
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(1.0, 1.0, 0.0),
+            ],
+            [
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(1.0, 1.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+            ],
         ];
         let (accel, _) = Accel::build(&q);
         let n = 200;
@@ -192,7 +245,9 @@ mod tests {
             let p = Vec3::new(s, s, 0.0);
             let origin = Vec3::new(0.3, -0.2, 1.0);
             let ray = Ray::new(origin, (p - origin).normalize());
-            let hit = accel.intersect(&ray).unwrap_or_else(|| panic!("slipped through at {p}"));
+            let hit = accel
+                .intersect(&ray)
+                .unwrap_or_else(|| panic!("slipped through at {p}"));
             assert!((ray.at(hit.t) - p).length() < 1e-5);
             assert!(accel.occluded(&ray));
         }
@@ -201,8 +256,16 @@ mod tests {
     #[test]
     fn closest_hit_and_barycentrics() {
         let tris = [
-            [Vec3::new(-1.0, -1.0, -2.0), Vec3::new(1.0, -1.0, -2.0), Vec3::new(0.0, 1.0, -2.0)],
-            [Vec3::new(-1.0, -1.0, -1.0), Vec3::new(1.0, -1.0, -1.0), Vec3::new(0.0, 1.0, -1.0)],
+            [
+                Vec3::new(-1.0, -1.0, -2.0),
+                Vec3::new(1.0, -1.0, -2.0),
+                Vec3::new(0.0, 1.0, -2.0),
+            ],
+            [
+                Vec3::new(-1.0, -1.0, -1.0),
+                Vec3::new(1.0, -1.0, -1.0),
+                Vec3::new(0.0, 1.0, -1.0),
+            ],
         ];
         let (accel, _) = Accel::build(&tris);
         let ray = Ray::new(Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.0, 0.0, -1.0));
@@ -210,7 +273,10 @@ mod tests {
         assert_eq!(hit.triangle, 1);
         assert!((hit.t - 1.0).abs() < 1e-6);
         // Point (0, 0) = b0 v0 + b1 v1 + b2 v2 with b2 = 0.5, b1 = 0.25.
-        assert!((hit.b1 - 0.25).abs() < 1e-6 && (hit.b2 - 0.5).abs() < 1e-6, "{hit:?}");
+        assert!(
+            (hit.b1 - 0.25).abs() < 1e-6 && (hit.b2 - 0.5).abs() < 1e-6,
+            "{hit:?}"
+        );
         let short = Ray { tmax: 0.5, ..ray };
         assert!(accel.intersect(&short).is_none() && !accel.occluded(&short));
     }

@@ -44,7 +44,13 @@ pub fn bench_command(args: &BenchArgs) -> Result<(), Error> {
         .mesh
         .indices
         .iter()
-        .map(|i| [scene.mesh.positions[i[0] as usize], scene.mesh.positions[i[1] as usize], scene.mesh.positions[i[2] as usize]])
+        .map(|i| {
+            [
+                scene.mesh.positions[i[0] as usize],
+                scene.mesh.positions[i[1] as usize],
+                scene.mesh.positions[i[2] as usize],
+            ]
+        })
         .collect();
     let bvh_seconds = median(
         (0..runs)
@@ -67,12 +73,23 @@ pub fn bench_command(args: &BenchArgs) -> Result<(), Error> {
                 .map(|y| {
                     let mut n = 0u64;
                     for x in 0..w {
-                        let mut s = Sampler::new(settings.seed + run as u64, 7, (y * w + x) as u32, 0);
+                        let mut s =
+                            Sampler::new(settings.seed + run as u64, 7, (y * w + x) as u32, 0);
                         let ray = camera.generate_ray(Vec2::new(x as f32, y as f32) + s.next_2d());
                         n += 1;
                         if let Some(hit) = scene.intersect(&ray) {
-                            let d = hit.shading.from_local(sample_cosine_hemisphere(s.next_2d()));
-                            let bounce = spawn_ray(hit.p, hit.ng, if d.dot(hit.ng) * ray.dir.dot(hit.ng) > 0.0 { -d } else { d });
+                            let d = hit
+                                .shading
+                                .from_local(sample_cosine_hemisphere(s.next_2d()));
+                            let bounce = spawn_ray(
+                                hit.p,
+                                hit.ng,
+                                if d.dot(hit.ng) * ray.dir.dot(hit.ng) > 0.0 {
+                                    -d
+                                } else {
+                                    d
+                                },
+                            );
                             n += 1;
                             std::hint::black_box(scene.intersect(&bounce));
                         }

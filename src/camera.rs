@@ -27,7 +27,12 @@ impl PerspectiveCamera {
     pub fn new(desc: &CameraDescription, width: usize, height: usize) -> PerspectiveCamera {
         let aspect = width as f32 / height as f32;
         let ty = (0.5 * desc.yfov).tan();
-        PerspectiveCamera { world_from_camera: desc.world_from_camera, tan_half: Vec2::new(ty * aspect, ty), width, height }
+        PerspectiveCamera {
+            world_from_camera: desc.world_from_camera,
+            tan_half: Vec2::new(ty * aspect, ty),
+            width,
+            height,
+        }
     }
 
     /// A camera framing a bounding sphere (centre, radius) from +Z, looking down −Z,
@@ -36,7 +41,11 @@ impl PerspectiveCamera {
         let yfov = DEFAULT_YFOV_DEGREES.to_radians();
         let aspect = width as f32 / height as f32;
         let half_min = (0.5 * yfov).tan().min((0.5 * yfov).tan() * aspect).atan();
-        let radius = if radius > 0.0 && radius.is_finite() { radius } else { 1.0 };
+        let radius = if radius > 0.0 && radius.is_finite() {
+            radius
+        } else {
+            1.0
+        };
         let distance = 1.05 * radius / half_min.sin();
         let desc = CameraDescription {
             world_from_camera: Affine3A::from_translation(center + Vec3::Z * distance),
@@ -54,7 +63,10 @@ impl PerspectiveCamera {
         let ndc_y = 1.0 - 2.0 * film.y / self.height as f32;
         let d_camera = Vec3::new(ndc_x * self.tan_half.x, ndc_y * self.tan_half.y, -1.0);
         let origin = self.world_from_camera.transform_point3(Vec3::ZERO);
-        let dir = self.world_from_camera.transform_vector3(d_camera).normalize();
+        let dir = self
+            .world_from_camera
+            .transform_vector3(d_camera)
+            .normalize();
         Ray::new(origin, dir)
     }
 

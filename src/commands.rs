@@ -30,16 +30,25 @@ pub fn run(cli: Cli) -> Result<(), Error> {
 /// Refuse an output path whose extension is wrong or whose folder does not exist,
 /// before any rendering time is spent.
 fn check_output(path: &Path, extension: &str) -> Result<(), Error> {
-    let ok = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case(extension));
+    let ok = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case(extension));
     if !ok {
-        return Err(Error::File { path: path.to_path_buf(), message: format!("output must be a .{extension} file") });
+        return Err(Error::File {
+            path: path.to_path_buf(),
+            message: format!("output must be a .{extension} file"),
+        });
     }
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
     if !dir.is_dir() {
-        return Err(Error::File { path: path.to_path_buf(), message: "the output folder does not exist".into() });
+        return Err(Error::File {
+            path: path.to_path_buf(),
+            message: "the output folder does not exist".into(),
+        });
     }
     Ok(())
 }
@@ -69,23 +78,42 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
 
     let start = Instant::now();
     let environment = match &options.env {
-        Some(path) => Some(Environment::Map(EnvironmentMap::new(image_io::read_exr(path)?))),
+        Some(path) => Some(Environment::Map(EnvironmentMap::new(image_io::read_exr(
+            path,
+        )?))),
         None => None,
     };
-    let scene = scene::load(scene_path, &SceneOptions { allow_external_uris: options.allow_external_uris }, environment)?;
+    let scene = scene::load(
+        scene_path,
+        &SceneOptions {
+            allow_external_uris: options.allow_external_uris,
+        },
+        environment,
+    )?;
     let load_seconds = start.elapsed().as_secs_f64();
 
     // Height from the camera's aspect ratio when not given.
     let mut settings = provisional;
     if options.height.is_none() {
-        let camera = options.camera.and_then(|i| scene.cameras.get(i)).or(scene.cameras.first());
-        if let Some(aspect) = camera.and_then(|c| c.aspect_ratio).filter(|a| a.is_finite() && *a > 0.0) {
+        let camera = options
+            .camera
+            .and_then(|i| scene.cameras.get(i))
+            .or(scene.cameras.first());
+        if let Some(aspect) = camera
+            .and_then(|c| c.aspect_ratio)
+            .filter(|a| a.is_finite() && *a > 0.0)
+        {
             settings.height = ((options.width as f32 / aspect).round() as usize).max(1);
         }
         settings.validate().map_err(Error::Usage)?;
     }
     let camera = scene.camera(options.camera, settings.width, settings.height)?;
-    Ok(Prepared { scene, settings, camera, load_seconds })
+    Ok(Prepared {
+        scene,
+        settings,
+        camera,
+        load_seconds,
+    })
 }
 
 fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), Error> {
@@ -105,11 +133,19 @@ fn render_command(args: &RenderArgs) -> Result<(), Error> {
         check_output(p, "json")?;
     }
     if !args.exposure.is_finite() {
-        return Err(Error::Usage(format!("--exposure {}: must be finite", args.exposure)));
+        return Err(Error::Usage(format!(
+            "--exposure {}: must be finite",
+            args.exposure
+        )));
     }
     let total = Instant::now();
     let prepared = prepare(&args.scene, &args.options)?;
-    let Prepared { scene, settings, camera, load_seconds } = &prepared;
+    let Prepared {
+        scene,
+        settings,
+        camera,
+        load_seconds,
+    } = &prepared;
     if scene.default_environment && !args.quiet {
         eprintln!(
             "note: {} has no lights; lighting it with a uniform white environment (radiance {})",
@@ -192,16 +228,21 @@ fn compare_command(args: &CompareArgs) -> Result<(), Error> {
     }
     let test = image_io::read_exr(&args.test)?;
     let reference = image_io::read_exr(&args.reference)?;
-    let metrics = compare::compare(&test, &reference).map_err(|e| Error::compare(&args.test, &args.reference, e))?;
+    let metrics = compare::compare(&test, &reference)
+        .map_err(|e| Error::compare(&args.test, &args.reference, e))?;
     if let Some(p) = &args.heatmap {
-        let (w, h, rgb) =
-            compare::heatmap(&test, &reference).map_err(|e| Error::compare(&args.test, &args.reference, e))?;
+        let (w, h, rgb) = compare::heatmap(&test, &reference)
+            .map_err(|e| Error::compare(&args.test, &args.reference, e))?;
         image_io::write_png_rgb8(p, w, h, &rgb)?;
     }
     if args.json {
         println!("{}", metrics.to_json());
     } else {
-        println!("{} vs {}\n{metrics}", args.test.display(), args.reference.display());
+        println!(
+            "{} vs {}\n{metrics}",
+            args.test.display(),
+            args.reference.display()
+        );
     }
     Ok(())
 }

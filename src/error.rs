@@ -22,7 +22,15 @@ pub enum Error {
 
 impl Error {
     /// A failure comparing two named images.
-    pub fn compare(test: &std::path::Path, reference: &std::path::Path, e: crate::compare::CompareError) -> Error {
-        Error::Usage(format!("{} vs {}: {e}", test.display(), reference.display()))
+    pub fn compare(
+        test: &std::path::Path,
+        reference: &std::path::Path,
+        e: crate::compare::CompareError,
+    ) -> Error {
+        Error::Usage(format!(
+            "{} vs {}: {e}",
+            test.display(),
+            reference.display()
+        ))
     }
 }

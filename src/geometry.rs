@@ -22,7 +22,11 @@ impl Ray {
     /// Ray of unbounded length.
     #[inline]
     pub fn new(origin: Vec3, dir: Vec3) -> Ray {
-        Ray { origin, dir, tmax: f32::INFINITY }
+        Ray {
+            origin,
+            dir,
+            tmax: f32::INFINITY,
+        }
     }
 
     /// Point at parameter t.
@@ -66,11 +70,27 @@ pub fn offset_ray_origin(p: Vec3, ng: Vec3, dir: Vec3) -> Vec3 {
         let bits = pc.to_bits() as i32;
         f32::from_bits((if pc < 0.0 { bits - of } else { bits + of }) as u32)
     };
-    let pi = Vec3::new(offset_int(p.x, n.x), offset_int(p.y, n.y), offset_int(p.z, n.z));
+    let pi = Vec3::new(
+        offset_int(p.x, n.x),
+        offset_int(p.y, n.y),
+        offset_int(p.z, n.z),
+    );
     Vec3::new(
-        if p.x.abs() < ORIGIN { p.x + FLOAT_SCALE * n.x } else { pi.x },
-        if p.y.abs() < ORIGIN { p.y + FLOAT_SCALE * n.y } else { pi.y },
-        if p.z.abs() < ORIGIN { p.z + FLOAT_SCALE * n.z } else { pi.z },
+        if p.x.abs() < ORIGIN {
+            p.x + FLOAT_SCALE * n.x
+        } else {
+            pi.x
+        },
+        if p.y.abs() < ORIGIN {
+            p.y + FLOAT_SCALE * n.y
+        } else {
+            pi.y
+        },
+        if p.z.abs() < ORIGIN {
+            p.z + FLOAT_SCALE * n.z
+        } else {
+            pi.z
+        },
     )
 }
 
@@ -93,7 +113,11 @@ pub fn spawn_ray_to(p: Vec3, ng: Vec3, target: Vec3, ng_target: Option<Vec3>) ->
     let d = end - origin;
     let dist = d.length();
     // Stop 1e-4 (relative) short: pbrt-v4's ShadowEpsilon convention.
-    Ray { origin, dir: d / dist, tmax: dist * (1.0 - 1e-4) }
+    Ray {
+        origin,
+        dir: d / dist,
+        tmax: dist * (1.0 - 1e-4),
+    }
 }
 
 #[cfg(test)]
@@ -102,7 +126,11 @@ mod tests {
 
     #[test]
     fn offset_moves_to_the_requested_side() {
-        for p in [Vec3::new(0.0, 0.0, 0.0), Vec3::new(10.0, -3.0, 1000.0), Vec3::new(-0.01, 5.0, -1e4)] {
+        for p in [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(10.0, -3.0, 1000.0),
+            Vec3::new(-0.01, 5.0, -1e4),
+        ] {
             let n = Vec3::new(0.0, 0.0, 1.0);
             let up = offset_ray_origin(p, n, n);
             let down = offset_ray_origin(p, n, -n);

@@ -66,7 +66,9 @@ pub fn render<I: Integrator>(
         .collect();
     let progress = if show_progress && std::io::stderr().is_terminal() {
         let bar = ProgressBar::new(tiles.len() as u64);
-        if let Ok(style) = ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {percent}% eta {eta}") {
+        if let Ok(style) =
+            ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {percent}% eta {eta}")
+        {
             bar.set_style(style);
         }
         bar
@@ -104,16 +106,25 @@ pub fn render<I: Integrator>(
 
     let threads = settings.threads.unwrap_or_else(rayon::current_num_threads);
     let start = Instant::now();
-    let results: Vec<(Vec<PixelAccumulator>, Counters)> = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
-        Ok(pool) => pool.install(|| tiles.par_iter().map(render_tile).collect()),
-        // A pool cannot be built (resource limits): render on the global pool.
-        Err(_) => tiles.par_iter().map(render_tile).collect(),
-    };
+    let results: Vec<(Vec<PixelAccumulator>, Counters)> =
+        match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+            Ok(pool) => pool.install(|| tiles.par_iter().map(render_tile).collect()),
+            // A pool cannot be built (resource limits): render on the global pool.
+            Err(_) => tiles.par_iter().map(render_tile).collect(),
+        };
     let seconds = start.elapsed().as_secs_f64();
     progress.finish_and_clear();
 
-    let mut image = Image { width: w, height: h, pixels: vec![Rgb::ZERO; w * h] };
-    let mut variance = Image { width: w, height: h, pixels: vec![Rgb::ZERO; w * h] };
+    let mut image = Image {
+        width: w,
+        height: h,
+        pixels: vec![Rgb::ZERO; w * h],
+    };
+    let mut variance = Image {
+        width: w,
+        height: h,
+        pixels: vec![Rgb::ZERO; w * h],
+    };
     let mut counters = Counters::default();
     for (tile, (pixels, c)) in tiles.iter().zip(results.iter()) {
         counters.merge(c);
@@ -126,5 +137,11 @@ pub fn render<I: Integrator>(
             }
         }
     }
-    RenderOutput { image, variance, counters, seconds, threads }
+    RenderOutput {
+        image,
+        variance,
+        counters,
+        seconds,
+        threads,
+    }
 }

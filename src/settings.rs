@@ -57,7 +57,11 @@ impl Default for RenderSettings {
 impl RenderSettings {
     /// Check ranges; the message names the offending option.
     pub fn validate(&self) -> Result<(), String> {
-        if self.width == 0 || self.height == 0 || self.width > MAX_RESOLUTION || self.height > MAX_RESOLUTION {
+        if self.width == 0
+            || self.height == 0
+            || self.width > MAX_RESOLUTION
+            || self.height > MAX_RESOLUTION
+        {
             return Err(format!(
                 "resolution {}x{} out of range: each side must be 1..={MAX_RESOLUTION}",
                 self.width, self.height
@@ -67,7 +71,10 @@ impl RenderSettings {
             return Err(format!("--spp {} out of range 1..={MAX_SPP}", self.spp));
         }
         if self.max_depth == 0 || self.max_depth > MAX_DEPTH_LIMIT {
-            return Err(format!("--max-depth {} out of range 1..={MAX_DEPTH_LIMIT}", self.max_depth));
+            return Err(format!(
+                "--max-depth {} out of range 1..={MAX_DEPTH_LIMIT}",
+                self.max_depth
+            ));
         }
         if self.threads == Some(0) || self.threads.is_some_and(|t| t > 1024) {
             return Err("--threads must be 1..=1024".to_string());

@@ -14,7 +14,13 @@ use radcache::scene::Scene;
 use radcache::settings::RenderSettings;
 
 fn settings(width: usize, spp: u32, max_depth: u32) -> RenderSettings {
-    RenderSettings { width, height: width, spp, max_depth, ..RenderSettings::default() }
+    RenderSettings {
+        width,
+        height: width,
+        spp,
+        max_depth,
+        ..RenderSettings::default()
+    }
 }
 
 /// Convex diffuse object in a uniform environment: every surface point sees
@@ -39,11 +45,17 @@ fn white_furnace_convex_sphere() {
             let centre = camera.generate_ray(glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
             // Skip silhouette pixels (partly covered) by requiring all four corners to agree.
             let corners = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)].map(|(dx, dy)| {
-                scene.intersect(&camera.generate_ray(glam::Vec2::new(x as f32 + dx, y as f32 + dy))).is_some()
+                scene
+                    .intersect(&camera.generate_ray(glam::Vec2::new(x as f32 + dx, y as f32 + dy)))
+                    .is_some()
             });
             let hit = scene.intersect(&centre).is_some();
             if corners.iter().all(|&c| c == hit) {
-                if hit { on.push(px) } else { off.push(px) }
+                if hit {
+                    on.push(px)
+                } else {
+                    off.push(px)
+                }
             }
         }
     }
@@ -56,7 +68,12 @@ fn white_furnace_convex_sphere() {
     // Per-pixel MC error at 64 spp with NEE+MIS is a few %; over >300 pixels the
     // mean's standard error is < 0.3 %. 1 % relative bound ≈ 3σ.
     for c in 0..3 {
-        assert!((mean[c] / albedo[c] - 1.0).abs() < 0.01, "channel {c}: {} vs {}", mean[c], albedo[c]);
+        assert!(
+            (mean[c] / albedo[c] - 1.0).abs() < 0.01,
+            "channel {c}: {} vs {}",
+            mean[c],
+            albedo[c]
+        );
     }
 }
 
@@ -69,9 +86,15 @@ fn closed_sphere_furnace_matches_geometric_series() {
     let (rho, le) = (0.7f32, 0.5f32);
     for max_depth in [1u32, 2, 8] {
         let mut desc = scenes::description(scenes::camera_at(Vec3::ZERO, 60.0));
-        desc.materials.push(Material { emissive: Rgb::splat(le), ..scenes::lambert(Vec3::splat(rho)) });
+        desc.materials.push(Material {
+            emissive: Rgb::splat(le),
+            ..scenes::lambert(Vec3::splat(rho))
+        });
         // Flip winding so the front face (CCW) faces the centre.
-        let tris: Vec<[Vec3; 3]> = scenes::icosphere(3).iter().map(|t| [t[0] * 3.0, t[2] * 3.0, t[1] * 3.0]).collect();
+        let tris: Vec<[Vec3; 3]> = scenes::icosphere(3)
+            .iter()
+            .map(|t| [t[0] * 3.0, t[2] * 3.0, t[1] * 3.0])
+            .collect();
         scenes::push_flat(&mut desc.mesh, &tris, 0);
         let scene = Scene::from_description(Path::new("closed-furnace"), desc, None);
         let s = settings(24, 128, max_depth);
@@ -81,7 +104,10 @@ fn closed_sphere_furnace_matches_geometric_series() {
         let mean = out.image.mean_luminance() as f32;
         // 576 pixels × 128 spp; the measured per-sample relative std is < 50 %, so
         // the image mean has σ < 0.2 %: 1 % is a 5σ bound. Depth 1 is exact.
-        assert!((mean / expected - 1.0).abs() < 0.01, "max_depth {max_depth}: {mean} vs {expected}");
+        assert!(
+            (mean / expected - 1.0).abs() < 0.01,
+            "max_depth {max_depth}: {mean} vs {expected}"
+        );
         assert_eq!(out.counters.nonfinite_samples, 0);
     }
 }
@@ -93,11 +119,23 @@ fn same_seed_same_image_for_any_thread_count() {
     desc.materials.push(scenes::lambert(Vec3::splat(0.5)));
     scenes::push_flat(&mut desc.mesh, &scenes::icosphere(2), 0);
     let ground: Vec<[Vec3; 3]> = vec![
-        [Vec3::new(-3.0, -1.0, 3.0), Vec3::new(3.0, -1.0, 3.0), Vec3::new(3.0, -1.0, -3.0)],
-        [Vec3::new(-3.0, -1.0, 3.0), Vec3::new(3.0, -1.0, -3.0), Vec3::new(-3.0, -1.0, -3.0)],
+        [
+            Vec3::new(-3.0, -1.0, 3.0),
+            Vec3::new(3.0, -1.0, 3.0),
+            Vec3::new(3.0, -1.0, -3.0),
+        ],
+        [
+            Vec3::new(-3.0, -1.0, 3.0),
+            Vec3::new(3.0, -1.0, -3.0),
+            Vec3::new(-3.0, -1.0, -3.0),
+        ],
     ];
     scenes::push_flat(&mut desc.mesh, &ground, 0);
-    let scene = Scene::from_description(Path::new("determinism"), desc, Some(Environment::Uniform(Rgb::ONE)));
+    let scene = Scene::from_description(
+        Path::new("determinism"),
+        desc,
+        Some(Environment::Uniform(Rgb::ONE)),
+    );
     let mut s = settings(40, 8, 8);
     let camera = scene.camera(None, s.width, s.height).unwrap();
     s.threads = Some(1);

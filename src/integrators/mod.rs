@@ -47,7 +47,10 @@ pub fn render_with(
 ) -> RenderOutput {
     match settings.integrator {
         IntegratorKind::Path => {
-            let integrator = path::PathIntegrator { max_depth: settings.max_depth, rr_depth: settings.rr_depth };
+            let integrator = path::PathIntegrator {
+                max_depth: settings.max_depth,
+                rr_depth: settings.rr_depth,
+            };
             render(scene, camera, settings, &integrator, show_progress)
         }
     }

@@ -10,6 +10,8 @@
 //! double-sided: a one-sided BRDF is black from behind and a one-sided emitter
 //! emits from its front (counter-clockwise) face only.
 
+use glam::Vec2;
+
 use crate::color::Rgb;
 use crate::geometry::{spawn_ray, Ray};
 use crate::lights::emission_at;
@@ -29,7 +31,13 @@ pub struct PathIntegrator {
 }
 
 impl Integrator for PathIntegrator {
-    fn li(&self, scene: &Scene, mut ray: Ray, sampler: &mut Sampler, counters: &mut Counters) -> Rgb {
+    fn li(
+        &self,
+        scene: &Scene,
+        mut ray: Ray,
+        sampler: &mut Sampler,
+        counters: &mut Counters,
+    ) -> Rgb {
         let mut radiance = Rgb::ZERO;
         let mut beta = Rgb::ONE;
         // Solid-angle pdf of the BRDF sample that produced `ray` (for MIS at emitters).
@@ -71,7 +79,14 @@ impl Integrator for PathIntegrator {
             // Local shading frame; double-sided materials face the incoming ray.
             let (frame, ng) = if material.double_sided && !hit.front_face {
                 let f = hit.shading;
-                (Frame { t: f.t, b: -f.b, n: -f.n }, -hit.ng)
+                (
+                    Frame {
+                        t: f.t,
+                        b: -f.b,
+                        n: -f.n,
+                    },
+                    -hit.ng,
+                )
             } else {
                 (hit.shading, hit.ng)
             };
@@ -79,34 +94,36 @@ impl Integrator for PathIntegrator {
             let brdf = material.brdf_at(&scene.textures, hit.uv);
 
             // Next-event estimation: one light sample, MIS-weighted against the BRDF.
-            let u_light_select = sampler.next_1d();
-            let u_light = sampler.next_2d();
+            // Two 4D requests per vertex: (light uv, light choice, –), (BRDF uv, lobe, roulette).
+            let u_light = sampler.next_4d();
+            let u_brdf = sampler.next_4d();
             if let Some(ls) = scene.lights.sample(
                 hit.p,
                 ng,
                 &scene.materials,
                 &scene.textures,
-                &scene.mesh,
-                u_light_select,
-                u_light,
+                u_light[2],
+                Vec2::new(u_light[0], u_light[1]),
             ) {
                 let wi = frame.to_local(ls.wi_world);
-                let (f, pdf_brdf) = (brdf.eval(wo, wi), brdf.pdf(wo, wi));
+                let (f, pdf_brdf) = brdf.eval_pdf(wo, wi);
                 let contribution = f * ls.radiance * wi.z.abs();
                 if contribution.max_element() > 0.0 && ls.pdf > 0.0 {
                     counters.shadow_rays += 1;
                     if !scene.occluded(&ls.shadow_ray) {
-                        let w = if ls.is_delta { 1.0 } else { power_heuristic(ls.pdf, pdf_brdf) };
+                        let w = if ls.is_delta {
+                            1.0
+                        } else {
+                            power_heuristic(ls.pdf, pdf_brdf)
+                        };
                         radiance += beta * contribution * (w / ls.pdf);
                     }
                 }
             }
 
             // Continue the path by sampling the BRDF.
-            let u_lobe = sampler.next_1d();
-            let u_brdf = sampler.next_2d();
-            let u_rr = sampler.next_1d();
-            let Some(bs) = brdf.sample(wo, u_lobe, u_brdf) else {
+            let u_rr = u_brdf[3];
+            let Some(bs) = brdf.sample(wo, u_brdf[2], Vec2::new(u_brdf[0], u_brdf[1])) else {
                 break;
             };
             beta *= bs.f * (bs.wi.z.abs() / bs.pdf);

@@ -55,7 +55,11 @@ impl EnvironmentMap {
     /// Build from a linear RGB image. Negative or non-finite texels are treated as 0.
     pub fn new(mut image: Image) -> EnvironmentMap {
         for p in image.pixels.iter_mut() {
-            *p = if p.is_finite() { p.max(Rgb::ZERO) } else { Rgb::ZERO };
+            *p = if p.is_finite() {
+                p.max(Rgb::ZERO)
+            } else {
+                Rgb::ZERO
+            };
         }
         let (w, h) = (image.width, image.height);
         let mut weights = vec![0.0f32; w * h];
@@ -72,8 +76,16 @@ impl EnvironmentMap {
         }
         let distribution = Distribution2D::new(&weights, w, h);
         // Solid-angle mean radiance (sin θ weighted).
-        let mean = if weight_sum > 0.0 { sum / weight_sum } else { Rgb::ZERO };
-        EnvironmentMap { image, distribution, mean }
+        let mean = if weight_sum > 0.0 {
+            sum / weight_sum
+        } else {
+            Rgb::ZERO
+        };
+        EnvironmentMap {
+            image,
+            distribution,
+            mean,
+        }
     }
 
     /// Texel lookup (nearest; the importance sampling pdf is piecewise constant
@@ -159,8 +171,14 @@ mod tests {
     #[test]
     fn map_sampling_integrates_the_map() {
         let (w, h) = (32, 16);
-        let pixels = (0..w * h).map(|i| if i / w < h / 2 { Rgb::ONE } else { Rgb::ZERO }).collect();
-        let env = Environment::Map(EnvironmentMap::new(Image { width: w, height: h, pixels }));
+        let pixels = (0..w * h)
+            .map(|i| if i / w < h / 2 { Rgb::ONE } else { Rgb::ZERO })
+            .collect();
+        let env = Environment::Map(EnvironmentMap::new(Image {
+            width: w,
+            height: h,
+            pixels,
+        }));
         let n = 256;
         let mut est = 0.0f64;
         for i in 0..n {

@@ -32,6 +32,8 @@ pub struct TriangleLight {
     /// Unit normal of the CCW face.
     pub n: Vec3,
     pub area: f32,
+    /// Texture coordinates of the three vertices (for emissive textures).
+    pub uvs: [Vec2; 3],
     pub material: u32,
     pub two_sided: bool,
 }
@@ -102,7 +104,7 @@ impl LightSet {
             let e2 = mesh.positions[idx[2] as usize] - v0;
             let c = e1.cross(e2);
             let area = 0.5 * c.length();
-            if !(area > 0.0) {
+            if area.is_nan() || area <= 0.0 {
                 continue;
             }
             let two_sided = material.double_sided;
@@ -114,18 +116,33 @@ impl LightSet {
                 e2,
                 n: c.normalize(),
                 area,
+                uvs: idx.map(|k| mesh.uvs[k as usize]),
                 material: mesh.material[i],
                 two_sided,
             }));
             // Φ = π A L per emitting side (Lambertian emitter).
-            power.push(std::f32::consts::PI * area * luminance(radiance) * if two_sided { 2.0 } else { 1.0 });
+            power.push(
+                std::f32::consts::PI
+                    * area
+                    * luminance(radiance)
+                    * if two_sided { 2.0 } else { 1.0 },
+            );
         }
         for p in punctual {
             lights.push(Light::Punctual(*p));
             power.push(match *p {
-                PunctualLight::Point { intensity, .. } => 4.0 * std::f32::consts::PI * luminance(intensity),
-                PunctualLight::Spot { intensity, cos_inner, cos_outer, .. } => {
-                    2.0 * std::f32::consts::PI * luminance(intensity) * (1.0 - 0.5 * (cos_inner + cos_outer))
+                PunctualLight::Point { intensity, .. } => {
+                    4.0 * std::f32::consts::PI * luminance(intensity)
+                }
+                PunctualLight::Spot {
+                    intensity,
+                    cos_inner,
+                    cos_outer,
+                    ..
+                } => {
+                    2.0 * std::f32::consts::PI
+                        * luminance(intensity)
+                        * (1.0 - 0.5 * (cos_inner + cos_outer))
                 }
                 PunctualLight::Directional { irradiance, .. } => {
                     std::f32::consts::PI * scene_radius * scene_radius * luminance(irradiance)
@@ -136,9 +153,19 @@ impl LightSet {
             lights.push(Light::Environment);
             // pbrt-v4 ImageInfiniteLight::Phi: 4π · π r² · mean radiance.
             let r2 = scene_radius * scene_radius;
-            power.push(4.0 * std::f32::consts::PI * std::f32::consts::PI * r2 * luminance(env.mean_radiance()));
+            power.push(
+                4.0 * std::f32::consts::PI
+                    * std::f32::consts::PI
+                    * r2
+                    * luminance(env.mean_radiance()),
+            );
         }
-        LightSet { selection: Distribution1D::new(&power), lights, triangle_light, environment }
+        LightSet {
+            selection: Distribution1D::new(&power),
+            lights,
+            triangle_light,
+            environment,
+        }
     }
 
     /// True when the scene has no light at all.
@@ -164,7 +191,6 @@ impl LightSet {
         ng: Vec3,
         materials: &[Material],
         textures: &[Texture],
-        mesh: &TriangleMesh,
         u_select: f32,
         u: Vec2,
     ) -> Option<LightSample> {
@@ -181,7 +207,7 @@ impl LightSet {
                 let q = tl.v0 + tl.e1 * b1 + tl.e2 * b2;
                 let d = q - p;
                 let dist2 = d.length_squared();
-                if !(dist2 > 0.0) {
+                if dist2.is_nan() || dist2 <= 0.0 {
                     return None;
                 }
                 let wi = d / dist2.sqrt();
@@ -189,10 +215,7 @@ impl LightSet {
                 if !(cos_light > 0.0 || (tl.two_sided && cos_light < 0.0)) {
                     return None;
                 }
-                let idx = mesh.indices[tl.triangle as usize];
-                let uv = mesh.uvs[idx[0] as usize] * (1.0 - b1 - b2)
-                    + mesh.uvs[idx[1] as usize] * b1
-                    + mesh.uvs[idx[2] as usize] * b2;
+                let uv = tl.uvs[0] * (1.0 - b1 - b2) + tl.uvs[1] * b1 + tl.uvs[2] * b2;
                 let radiance = emission_at(&materials[tl.material as usize], textures, uv);
                 let pdf = pmf * dist2 / (cos_light.abs() * tl.area);
                 Some(LightSample {
@@ -203,7 +226,10 @@ impl LightSet {
                     shadow_ray: spawn_ray_to(p, ng, q, Some(tl.n)),
                 })
             }
-            Light::Punctual(PunctualLight::Point { position, intensity }) => {
+            Light::Punctual(PunctualLight::Point {
+                position,
+                intensity,
+            }) => {
                 let d = *position - p;
                 let dist2 = d.length_squared();
                 Some(LightSample {
@@ -214,7 +240,13 @@ impl LightSet {
                     shadow_ray: spawn_ray_to(p, ng, *position, None),
                 })
             }
-            Light::Punctual(PunctualLight::Spot { position, direction, intensity, cos_inner, cos_outer }) => {
+            Light::Punctual(PunctualLight::Spot {
+                position,
+                direction,
+                intensity,
+                cos_inner,
+                cos_outer,
+            }) => {
                 let d = *position - p;
                 let dist2 = d.length_squared();
                 let wi = d / dist2.sqrt();
@@ -230,7 +262,10 @@ impl LightSet {
                     shadow_ray: spawn_ray_to(p, ng, *position, None),
                 })
             }
-            Light::Punctual(PunctualLight::Directional { direction, irradiance }) => {
+            Light::Punctual(PunctualLight::Directional {
+                direction,
+                irradiance,
+            }) => {
                 let wi = -*direction;
                 Some(LightSample {
                     wi_world: wi,

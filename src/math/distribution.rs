@@ -38,7 +38,11 @@ impl Distribution1D {
         if n > 0 {
             cdf[n] = 1.0;
         }
-        Distribution1D { func, cdf, integral }
+        Distribution1D {
+            func,
+            cdf,
+            integral,
+        }
     }
 
     /// Number of cells.
@@ -120,7 +124,10 @@ impl Distribution2D {
             .map(|v| Distribution1D::new(&weights[v * nu..(v + 1) * nu]))
             .collect();
         let row_integrals: Vec<f32> = conditional.iter().map(|c| c.integral()).collect();
-        Distribution2D { marginal: Distribution1D::new(&row_integrals), conditional }
+        Distribution2D {
+            marginal: Distribution1D::new(&row_integrals),
+            conditional,
+        }
     }
 
     /// Returns ((u, v), pdf) with pdf per unit area of [0,1)².

@@ -32,17 +32,25 @@ impl Frame {
     pub fn from_normal_tangent(n: Vec3, tangent: Vec3) -> Frame {
         let t = tangent - n * n.dot(tangent);
         let len2 = t.length_squared();
-        if !(len2 > 1e-12) {
+        if len2.is_nan() || len2 <= 1e-12 {
             return Frame::from_normal(n);
         }
         let t = t / len2.sqrt();
-        Frame { t, b: n.cross(t), n }
+        Frame {
+            t,
+            b: n.cross(t),
+            n,
+        }
     }
 
     /// World → local.
     #[inline]
     pub fn to_local(&self, v_world: Vec3) -> Vec3 {
-        Vec3::new(v_world.dot(self.t), v_world.dot(self.b), v_world.dot(self.n))
+        Vec3::new(
+            v_world.dot(self.t),
+            v_world.dot(self.b),
+            v_world.dot(self.n),
+        )
     }
 
     /// Local → world.

@@ -2,11 +2,12 @@
 //!
 //! A [`Sampler`] is a padded Owen-scrambled Sobol sequence (Burley, "Practical
 //! Hash-based Owen Scrambling", JCGT 9(4), 2020; the padding as in pbrt-v4's
-//! `PaddedSobolSampler`): each request (1D or 2D) of a path uses the first one
-//! or two Sobol dimensions with its own seed hashed from (render seed, pixel,
-//! request index). Every 2D request is therefore well stratified over the
-//! pixel's samples, requests are mutually independent, and there is no limit on
-//! path depth. The value depends only on (seed, pixel, sample index, request
+//! `PaddedSobolSampler`): each request uses the first Sobol dimensions (one
+//! SIMD evaluation of dimensions 0–3 for [`Sampler::next_4d`]) with its own seed
+//! hashed from (render seed, pixel, request index). The first two dimensions of
+//! every request are therefore a well-stratified 2D point set over the pixel's
+//! samples, requests are mutually independent, and there is no limit on path
+//! depth. Put the most important 2D sample of a request in its components 0 and 1. The value depends only on (seed, pixel, sample index, request
 //! index) — never on the thread or tile that draws it — which makes images
 //! reproducible for any thread count.
 
@@ -49,7 +50,11 @@ impl Sampler {
         let s = hash2(seed as u32, (seed >> 32) as u32);
         let block = sample_index / SOBOL_MAX_INDEX;
         let pixel_seed = hash2(hash2(hash2(s, domain), pixel), block);
-        Sampler { pixel_seed, index: sample_index % SOBOL_MAX_INDEX, request: 0 }
+        Sampler {
+            pixel_seed,
+            index: sample_index % SOBOL_MAX_INDEX,
+            request: 0,
+        }
     }
 
     #[inline]
@@ -64,6 +69,14 @@ impl Sampler {
     pub fn next_1d(&mut self) -> f32 {
         let seed = self.next_seed();
         sobol_burley::sample(self.index, 0, seed)
+    }
+
+    /// Four numbers in [0, 1)⁴ (Sobol dimensions 0–3 of one scrambled sequence);
+    /// components (0, 1) are stratified together like [`Sampler::next_2d`].
+    #[inline]
+    pub fn next_4d(&mut self) -> [f32; 4] {
+        let seed = self.next_seed();
+        sobol_burley::sample_4d(self.index, 0, seed)
     }
 
     /// Two numbers in [0, 1)², stratified together across the pixel's samples.
@@ -96,6 +109,13 @@ mod tests {
 
     /// The first 2^k samples of one request stratify [0,1)²: 16 samples put one in
     /// each 4×4 cell (a (0,2)-sequence property of Sobol dims 0,1 kept by Owen scrambling).
+    #[test]
+    fn four_d_matches_scalar_dimensions() {
+        let a = Sampler::new(3, 1, 9, 17).next_4d();
+        let b = Sampler::new(3, 1, 9, 17).next_2d();
+        assert_eq!((a[0], a[1]), (b.x, b.y));
+    }
+
     #[test]
     fn two_d_is_stratified() {
         let mut seen = [false; 16];

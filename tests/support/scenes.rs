@@ -26,15 +26,36 @@ pub fn icosphere(levels: u32) -> Vec<[Vec3; 3]> {
     .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
     .collect();
     let f = [
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2],
-        [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5],
-        [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     let mut tris: Vec<[Vec3; 3]> = f.iter().map(|i| [v[i[0]], v[i[1]], v[i[2]]]).collect();
     for _ in 0..levels {
         let mut next = Vec::with_capacity(tris.len() * 4);
         for [a, b, c] in tris {
-            let (ab, bc, ca) = ((a + b).normalize(), (b + c).normalize(), (c + a).normalize());
+            let (ab, bc, ca) = (
+                (a + b).normalize(),
+                (b + c).normalize(),
+                (c + a).normalize(),
+            );
             next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
         }
         tris = next;
@@ -71,12 +92,19 @@ pub fn lambert(albedo: Vec3) -> Material {
 
 /// A camera at `position` looking down −Z with vertical fov `yfov_degrees`.
 pub fn camera_at(position: Vec3, yfov_degrees: f32) -> Camera {
-    Camera { world_from_camera: Affine3A::from_translation(position), yfov: yfov_degrees.to_radians(), aspect_ratio: None }
+    Camera {
+        world_from_camera: Affine3A::from_translation(position),
+        yfov: yfov_degrees.to_radians(),
+        aspect_ratio: None,
+    }
 }
 
 /// An empty description with the given camera.
 pub fn description(camera: Camera) -> SceneDescription {
-    SceneDescription { cameras: vec![camera], ..SceneDescription::default() }
+    SceneDescription {
+        cameras: vec![camera],
+        ..SceneDescription::default()
+    }
 }
 
 /// Base colour helper.

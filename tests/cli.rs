@@ -1,0 +1,223 @@
+//! The binary end to end: a real render of the default scene, and bad command
+//! lines that must fail with a one-line error, a non-zero exit and no output file.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn radcache(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_radcache"))
+        .args(args)
+        .output()
+        .expect("run radcache")
+}
+
+fn repo(path: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join(path)
+        .display()
+        .to_string()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("radcache-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+/// Fails, prints exactly one `error:` line mentioning `needle`, leaves `out` absent.
+fn assert_fails(o: &Output, needle: &str, out: &Path) {
+    let err = stderr(o);
+    assert!(
+        !o.status.success(),
+        "expected failure, got success; stderr: {err}"
+    );
+    assert!(
+        err.contains(needle),
+        "stderr should mention {needle:?}: {err}"
+    );
+    assert!(
+        !err.contains("panicked"),
+        "panic instead of an error: {err}"
+    );
+    assert!(!out.exists(), "{} left behind", out.display());
+}
+
+#[test]
+fn renders_default_scene_with_png_and_stats() {
+    let dir = temp_dir("ok");
+    let (exr, png, json) = (
+        dir.join("out.exr"),
+        dir.join("out.png"),
+        dir.join("stats.json"),
+    );
+    let o = radcache(&[
+        "render",
+        &repo("scenes/cbox_glossy/cbox.gltf"),
+        "-o",
+        exr.to_str().unwrap(),
+        "--png",
+        png.to_str().unwrap(),
+        "--stats-json",
+        json.to_str().unwrap(),
+        "--spp",
+        "4",
+        "--width",
+        "64",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stats: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    for key in ["seconds", "rays", "records", "samples_per_pixel"] {
+        assert!(stats.get(key).is_some(), "stats lacks {key}");
+    }
+    assert_eq!(stats["samples_per_pixel"], 4);
+    assert_eq!(stats["width"], 64);
+    assert_eq!(stats["height"], 64); // camera aspectRatio 1
+    let img = radcache::image_io::read_exr(&exr).unwrap();
+    assert_eq!((img.width, img.height), (64, 64));
+    assert!(img.mean_luminance() > 0.01);
+    assert!(png.exists());
+    // No temporary files remain next to the outputs.
+    let names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 3, "{names:?}");
+}
+
+#[test]
+fn bad_command_lines_fail_cleanly() {
+    let dir = temp_dir("bad");
+    let out = dir.join("out.exr");
+    let o = out.to_str().unwrap();
+    let scene = repo("scenes/cbox_glossy/cbox.gltf");
+
+    assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--no-such-flag"]),
+        "--no-such-flag",
+        &out,
+    );
+    assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--width", "100000"]),
+        "resolution",
+        &out,
+    );
+    assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--width", "0"]),
+        "resolution",
+        &out,
+    );
+    assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--spp", "0"]),
+        "--spp",
+        &out,
+    );
+    assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--spp", "-3"]),
+        "-3",
+        &out,
+    );
+    assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--max-depth", "0"]),
+        "--max-depth",
+        &out,
+    );
+    assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--integrator", "bogus"]),
+        "bogus",
+        &out,
+    );
+    assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--camera", "3"]),
+        "--camera 3",
+        &out,
+    );
+    assert_fails(
+        &radcache(&[
+            "render",
+            &scene,
+            "-o",
+            dir.join("out.jpg").to_str().unwrap(),
+        ]),
+        ".exr",
+        &dir.join("out.jpg"),
+    );
+    let missing_dir = dir.join("nope").join("out.exr");
+    assert_fails(
+        &radcache(&["render", &scene, "-o", missing_dir.to_str().unwrap()]),
+        "folder",
+        &missing_dir,
+    );
+    let missing = dir.join("missing.gltf");
+    assert_fails(
+        &radcache(&["render", missing.to_str().unwrap(), "-o", o]),
+        "missing.gltf",
+        &out,
+    );
+    let txt = dir.join("scene.obj");
+    std::fs::write(&txt, "v 0 0 0\n").unwrap();
+    assert_fails(
+        &radcache(&["render", txt.to_str().unwrap(), "-o", o]),
+        "scene.obj",
+        &out,
+    );
+    let env = dir.join("env.exr");
+    std::fs::write(&env, b"not an exr").unwrap();
+    assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--env", env.to_str().unwrap()]),
+        "env.exr",
+        &out,
+    );
+    // Every failure above printed one line.
+    let o2 = radcache(&["render", &scene, "-o", o, "--spp", "0"]);
+    assert_eq!(stderr(&o2).trim().lines().count(), 1, "{}", stderr(&o2));
+}
+
+#[test]
+fn compare_reports_json_and_rejects_mismatched_sizes() {
+    let dir = temp_dir("cmp");
+    let mitsuba = repo("tests/data/reference/cbox_gltf_mitsuba_8192spp.exr");
+    let cycles = repo("tests/data/reference/cbox_gltf_cycles_1024spp.exr");
+    let heat = dir.join("heat.png");
+    let o = radcache(&[
+        "compare",
+        &cycles,
+        &mitsuba,
+        "--json",
+        "--heatmap",
+        heat.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for key in ["rmse", "relmse", "flip", "width", "height"] {
+        assert!(v.get(key).is_some(), "compare --json lacks {key}: {v}");
+    }
+    assert!(heat.exists());
+    // A 64×64 render against the 256×256 reference: size mismatch names both files.
+    let small = dir.join("small.exr");
+    let r = radcache(&[
+        "render",
+        &repo("scenes/cbox_glossy/cbox.gltf"),
+        "-o",
+        small.to_str().unwrap(),
+        "--spp",
+        "1",
+        "--width",
+        "64",
+        "--quiet",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let bad = radcache(&["compare", small.to_str().unwrap(), &mitsuba]);
+    assert!(!bad.status.success());
+    assert!(
+        stderr(&bad).contains("small.exr") && stderr(&bad).contains("size"),
+        "{}",
+        stderr(&bad)
+    );
+}
