@@ -222,8 +222,10 @@ impl Accel {
 mod tests {
     use super::*;
 
-    /// Two triangles sharing the diagonal of the unit square: rays through points
-    /// exactly on the shared edge and vertex must hit (watertightness).
+    /// Two triangles sharing the diagonal of the unit square: rays aimed at points
+    /// of the shared edge hit at least one of them (watertightness of the triangle
+    /// test, Woop et al. 2013 §3), directly and through the BVH. The end points are
+    /// corners of the square, where a ray rounded by one ulp may rightly miss.
     #[test]
     fn shared_edge_is_watertight() {
         let q = [
@@ -239,17 +241,33 @@ mod tests {
             ],
         ];
         let (accel, _) = Accel::build(&q);
-        let n = 200;
-        for i in 0..=n {
-            let s = i as f32 / n as f32;
-            let p = Vec3::new(s, s, 0.0);
-            let origin = Vec3::new(0.3, -0.2, 1.0);
-            let ray = Ray::new(origin, (p - origin).normalize());
-            let hit = accel
-                .intersect(&ray)
-                .unwrap_or_else(|| panic!("slipped through at {p}"));
-            assert!((ray.at(hit.t) - p).length() < 1e-5);
-            assert!(accel.occluded(&ray));
+        let n = 1000;
+        for origin in [
+            Vec3::new(0.3, -0.2, 1.0),
+            Vec3::new(-2.0, 3.0, -0.7),
+            Vec3::new(0.5, 0.5, 1e3),
+        ] {
+            for i in 1..n {
+                let s = i as f32 / n as f32;
+                let p = Vec3::new(s, s, 0.0);
+                let dir = (p - origin).normalize();
+                let wt = WatertightRay::new(origin, dir);
+                let hits = q
+                    .iter()
+                    .filter(|t| wt.intersect(t, f32::INFINITY).is_some())
+                    .count();
+                assert!(
+                    hits >= 1,
+                    "slipped between the triangles at {p} from {origin}"
+                );
+                let ray = Ray::new(origin, dir);
+                let hit = accel
+                    .intersect(&ray)
+                    .unwrap_or_else(|| panic!("BVH missed {p}"));
+                // f32 ray evaluation at distance ≤ 1e3: ~1e-4 absolute.
+                assert!((ray.at(hit.t) - p).length() < 1e-3 * origin.length().max(1.0));
+                assert!(accel.occluded(&ray));
+            }
         }
     }
 

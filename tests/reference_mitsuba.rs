@@ -47,6 +47,19 @@ fn default_scene_matches_mitsuba_at_64_spp() {
     let m = compare(&out.image, &reference).unwrap();
     eprintln!("radcache 64 spp vs Mitsuba 8192 spp: {m}");
 
+    // The relMSE an unbiased render would have given its own per-pixel variance:
+    // E[(t − r)²] = Var[t] + bias² (+ the reference's own variance, 1/128 of
+    // Mitsuba's 64-spp variance, neglected).
+    let predicted: f64 = out
+        .variance
+        .pixels
+        .iter()
+        .zip(&reference.pixels)
+        .flat_map(|(v, r)| (0..3).map(move |c| v[c] as f64 / ((r[c] as f64).powi(2) + 0.01)))
+        .sum::<f64>()
+        / (3 * reference.pixels.len()) as f64;
+    eprintln!("relMSE predicted from the render's own variance: {predicted:.6}");
+
     // Mitsuba at 64 spp: relMSE 0.00462. We allow 10 % above it for the run-to-run
     // fluctuation of the statistic (dominated by rare bright paths; measured
     // spread over seeds 0..4 in the closing note of the foundation issue).
