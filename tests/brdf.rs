@@ -1,0 +1,807 @@
+//! The BRDF test battery (STYLE.md example 8), run on every model at several
+//! parameter sets and outgoing angles θo ∈ {0°, 30°, 60°, 80°}:
+//!
+//! 1. `sample` returns the f and pdf that `eval`/`pdf` give, valid directions,
+//!    and `pdf > 0` wherever `eval > 0`; one-sidedness.
+//! 2. Chi-square goodness of fit of `sample` against `pdf` through the shared
+//!    harness `tests/common/chi2.rs`, Šidák-corrected over all tests; the pdf
+//!    integrates to ≤ 1. A companion test checks that the harness rejects
+//!    wrong pdfs and samplers.
+//! 3. White furnace: directional albedo ≤ 1 for white base colour / F0 = 1
+//!    (except where the glTF dielectric itself exceeds 1 at grazing θo: there
+//!    it must equal the f64 model's albedo); Lambertian albedo 1 integrates
+//!    to 1; `sample`'s weights f·cos/pdf estimate the same albedo.
+//! 4. Reciprocity f(wo, wi) = f(wi, wo).
+//! 5. `GltfPbr` against an independent f64 implementation of the reference
+//!    formula (`../shared/reference/tools/gltfpbr.py` + KHR_materials_specular),
+//!    its specular-0 (Lambert) and metallic-1 (conductor) limits.
+//!
+//! Every random number comes from a fixed-seed PCG32, so the outcome is
+//! deterministic. Every tolerance says where it comes from.
+
+mod common;
+
+use common::chi2::{sidak, Chi2Test, HemisphereGrid};
+use common::Pcg32;
+use glam::{DVec3, Vec3};
+use radcache::brdf::{AnyBrdf, GgxConductor, GltfPbr, Lambertian};
+use radcache::color::Rgb;
+use radcache::math::sampling::sample_uniform_hemisphere;
+
+/// Outgoing polar angles of the sweep.
+const THETA_O_DEGREES: [f32; 4] = [0.0, 30.0, 60.0, 80.0];
+/// Azimuth of wo: arbitrary and non-zero, so that wo has x and y components
+/// (a sampler that silently assumed φo = 0 would fail the chi-square test).
+const PHI_O: f32 = 1.0;
+/// Family-wise significance of all chi-square tests together.
+const FAMILY_SIGNIFICANCE: f64 = 0.01;
+/// Draws per chi-square test: 10⁶ resolves a 1 % pdf error in the lobe cells.
+const CHI2_SAMPLES: usize = 1_000_000;
+/// 64 × 128 cells of 1.4° × 2.8°: a GGX lobe at α = 0.05 (≈ 2α ≈ 6° wide in
+/// wi) spans several cells in θ. At θo = 80° it is narrower than a cell in φ
+/// (≈ 1°): the adaptive quadrature still integrates it, the test just has less
+/// angular resolution there.
+const CHI2_GRID: HemisphereGrid = HemisphereGrid {
+    theta_bins: 64,
+    phi_bins: 128,
+};
+/// Gold of the reference Cornell box (README of ../shared/reference).
+const GOLD: Rgb = Rgb::new(0.966_679, 0.802_011, 0.324_121);
+
+/// A named BRDF under test.
+struct Case {
+    name: String,
+    brdf: AnyBrdf,
+}
+
+fn case(name: impl Into<String>, brdf: impl Into<AnyBrdf>) -> Case {
+    Case {
+        name: name.into(),
+        brdf: brdf.into(),
+    }
+}
+
+fn lambertian_cases() -> Vec<Case> {
+    vec![
+        case("lambertian white", Lambertian::new(Rgb::ONE)),
+        case(
+            "lambertian red",
+            Lambertian::new(Rgb::new(0.570_068, 0.043_013_5, 0.044_370_6)),
+        ),
+    ]
+}
+
+fn conductor_cases() -> Vec<Case> {
+    [0.05, 0.2, 0.5, 1.0]
+        .into_iter()
+        .map(|alpha| {
+            case(
+                format!("conductor gold α={alpha}"),
+                GgxConductor::new(GOLD, alpha),
+            )
+        })
+        .collect()
+}
+
+fn gltf_cases() -> Vec<Case> {
+    let gltf = |name: &str, base: Rgb, metallic, roughness, ior, specular, specular_color| {
+        case(
+            format!("gltf {name} (m={metallic}, r={roughness}, ior={ior}, s={specular})"),
+            GltfPbr::new(base, metallic, roughness, ior, specular, specular_color),
+        )
+    };
+    vec![
+        // The reference Cornell box materials: tall box (α = 0.2), gold sphere (α = 0.1), red wall.
+        gltf(
+            "tall box",
+            Rgb::new(0.25, 0.40, 0.70),
+            0.0,
+            0.447_214,
+            1.5,
+            1.0,
+            Rgb::ONE,
+        ),
+        gltf("gold", GOLD, 1.0, 0.316_228, 1.5, 1.0, Rgb::ONE),
+        gltf(
+            "wall",
+            Rgb::new(0.570_068, 0.043_013_5, 0.044_370_6),
+            0.0,
+            1.0,
+            1.5,
+            0.0,
+            Rgb::ONE,
+        ),
+        // Sharp tinted dielectric (α = 0.05), half metal (α = 0.5), rough white (α = 1),
+        // partial specular (α = 0.25).
+        gltf(
+            "sharp tinted",
+            Rgb::new(0.6, 0.2, 0.1),
+            0.0,
+            0.223_607,
+            1.8,
+            1.0,
+            Rgb::new(1.0, 0.5, 0.2),
+        ),
+        gltf(
+            "half metal",
+            Rgb::new(0.8, 0.8, 0.2),
+            0.5,
+            std::f32::consts::FRAC_1_SQRT_2,
+            1.5,
+            1.0,
+            Rgb::ONE,
+        ),
+        gltf("rough white", Rgb::ONE, 0.0, 1.0, 1.5, 1.0, Rgb::ONE),
+        gltf(
+            "partial",
+            Rgb::new(0.1, 0.9, 0.4),
+            0.3,
+            0.5,
+            1.33,
+            0.5,
+            Rgb::new(0.9, 1.0, 1.2),
+        ),
+    ]
+}
+
+fn all_cases() -> Vec<Case> {
+    let mut cases = lambertian_cases();
+    cases.extend(conductor_cases());
+    cases.extend(gltf_cases());
+    cases
+}
+
+/// Unit wo at polar angle `theta_degrees` and azimuth [`PHI_O`].
+fn wo_at(theta_degrees: f32) -> Vec3 {
+    let (st, ct) = theta_degrees.to_radians().sin_cos();
+    let (sp, cp) = PHI_O.sin_cos();
+    Vec3::new(st * cp, st * sp, ct).normalize()
+}
+
+/// |a − b| ≤ rel·|b| + abs per channel.
+fn close(a: Rgb, b: Rgb, rel: f32, abs: f32) -> bool {
+    ((a - b).abs().cmple(rel * b.abs() + Rgb::splat(abs))).all()
+}
+
+/// Uniform random direction on the upper hemisphere.
+fn random_direction(rng: &mut Pcg32) -> Vec3 {
+    sample_uniform_hemisphere(rng.next_vec2())
+}
+
+// ---------------------------------------------------------------------------
+// 1. eval / pdf / sample agreement and support
+// ---------------------------------------------------------------------------
+
+/// For 20 000 draws per case and θo: the sample is a unit direction above the
+/// surface with f = eval(wo, wi) and pdf = pdf(wo, wi) > 0, and eval_pdf agrees.
+#[test]
+fn sample_agrees_with_eval_and_pdf() {
+    // The implementation evaluates the same expressions, so the values agree
+    // bit for bit; 1e-4 relative admits an implementation that reuses the
+    // sampled half vector (it differs from normalize(wo + wi) by ~1 ulp, which
+    // D's slope amplifies to ≲ 1e-5 relative at α ≥ 0.05).
+    const REL: f32 = 1e-4;
+    let mut failures = Vec::new();
+    for (k, case) in all_cases().iter().enumerate() {
+        for &theta in &THETA_O_DEGREES {
+            let wo = wo_at(theta);
+            let mut rng = Pcg32::new(k as u64, theta as u64);
+            let mut valid = 0;
+            for _ in 0..20_000 {
+                let (u_lobe, u) = (rng.next_f32(), rng.next_vec2());
+                let Some(s) = case.brdf.sample(wo, u_lobe, u) else {
+                    continue;
+                };
+                valid += 1;
+                let (f, pdf) = (case.brdf.eval(wo, s.wi), case.brdf.pdf(wo, s.wi));
+                let (f2, pdf2) = case.brdf.eval_pdf(wo, s.wi);
+                // |wi| = 1 up to f32 normalisation and reflection rounding (a few ulps).
+                let unit = (s.wi.length() - 1.0).abs() < 1e-5;
+                let ok = unit
+                    && s.wi.z > 0.0
+                    && s.pdf > 0.0
+                    && s.pdf.is_finite()
+                    && s.f.is_finite()
+                    && s.f.min_element() >= 0.0
+                    && close(s.f, f, REL, 0.0)
+                    && (s.pdf - pdf).abs() <= REL * pdf
+                    && close(f2, f, REL, 0.0)
+                    && (pdf2 - pdf).abs() <= REL * pdf;
+                if !ok && failures.len() < 20 {
+                    failures.push(format!(
+                        "{} θo={theta}°: wi {} sample (f {}, pdf {}) vs eval {f} pdf {pdf}, eval_pdf ({f2}, {pdf2})",
+                        case.name, s.wi, s.f, s.pdf
+                    ));
+                }
+            }
+            // The worst case (α = 1 at θo = 80°) loses ~1/4 of its reflections
+            // below the horizon; fewer than half valid means a broken sampler.
+            if valid < 10_000 {
+                failures.push(format!(
+                    "{} θo={theta}°: only {valid} of 20000 samples valid",
+                    case.name
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// No unsampled support: pdf > 0 wherever eval > 0, over random (wo, wi) pairs
+/// including grazing ones; values finite and non-negative; one-sidedness.
+#[test]
+fn pdf_is_positive_wherever_eval_is_and_models_are_one_sided() {
+    let mut failures = Vec::new();
+    for (k, case) in all_cases().iter().enumerate() {
+        let mut rng = Pcg32::new(100 + k as u64, 1);
+        for i in 0..100_000 {
+            let mut wo = random_direction(&mut rng);
+            let mut wi = random_direction(&mut rng);
+            // Every 10th pair grazing: cos θ = 1e-3.
+            if i % 10 == 0 {
+                wo = Vec3::new(wo.x, wo.y, 0.0).normalize() * (1.0f32 - 1e-6).sqrt()
+                    + Vec3::Z * 1e-3;
+                wi = Vec3::new(wi.x, wi.y, 0.0).normalize() * (1.0f32 - 1e-6).sqrt()
+                    + Vec3::Z * 1e-3;
+            }
+            let (f, pdf) = (case.brdf.eval(wo, wi), case.brdf.pdf(wo, wi));
+            let ok = f.is_finite() && f.min_element() >= 0.0 && pdf.is_finite() && pdf >= 0.0;
+            if !ok || (f.max_element() > 0.0 && pdf <= 0.0) {
+                failures.push(format!("{}: wo {wo} wi {wi}: f {f} pdf {pdf}", case.name));
+            }
+            // One-sided: either direction mirrored below the surface ⇒ zero.
+            let wi_below = Vec3::new(wi.x, wi.y, -wi.z);
+            let wo_below = Vec3::new(wo.x, wo.y, -wo.z);
+            let zero = case.brdf.eval(wo, wi_below) == Rgb::ZERO
+                && case.brdf.pdf(wo, wi_below) == 0.0
+                && case.brdf.eval(wo_below, wi) == Rgb::ZERO
+                && case.brdf.pdf(wo_below, wi) == 0.0
+                && case.brdf.eval_pdf(wo_below, wi_below) == (Rgb::ZERO, 0.0)
+                && case
+                    .brdf
+                    .sample(wo_below, rng.next_f32(), rng.next_vec2())
+                    .is_none();
+            if !zero {
+                failures.push(format!("{}: not one-sided at wo {wo} wi {wi}", case.name));
+            }
+            if failures.len() > 20 {
+                break;
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+// ---------------------------------------------------------------------------
+// 2. Chi-square goodness of fit
+// ---------------------------------------------------------------------------
+
+/// Number of chi-square tests in this file (for the Šidák correction).
+fn chi2_test_count() -> usize {
+    all_cases().len() * THETA_O_DEGREES.len()
+}
+
+/// Chi-square test of `brdf.sample` against `brdf.pdf` at `wo`.
+fn chi2_of(brdf: &AnyBrdf, wo: Vec3, seed: u64) -> common::chi2::Chi2Outcome {
+    let test = Chi2Test {
+        grid: CHI2_GRID,
+        samples: CHI2_SAMPLES,
+        seed,
+    };
+    test.run(
+        |rng| {
+            let u_lobe = rng.next_f32();
+            brdf.sample(wo, u_lobe, rng.next_vec2()).map(|s| s.wi)
+        },
+        |wi| brdf.pdf(wo, wi) as f64,
+    )
+}
+
+/// Runs the chi-square test for every case and θo; collects all failures.
+fn check_chi2(cases: &[Case], seed_base: u64) {
+    let significance = sidak(FAMILY_SIGNIFICANCE, chi2_test_count());
+    let mut failures = Vec::new();
+    for (k, case) in cases.iter().enumerate() {
+        for (t, &theta) in THETA_O_DEGREES.iter().enumerate() {
+            let outcome = chi2_of(
+                &case.brdf,
+                wo_at(theta),
+                seed_base + 16 * k as u64 + t as u64,
+            );
+            let label = format!("{} θo={theta}°: {}", case.name, outcome.summary());
+            println!("{label}");
+            if !outcome.accepts(significance) {
+                failures.push(format!("rejected at p < {significance:.2e}: {label}"));
+            }
+            // ∫ pdf ≤ 1: Gauss–Legendre error ≪ 1e-6 on these smooth pdfs, plus
+            // the f32 pdf evaluation (≈ 1e-7 relative, systematic at worst).
+            if outcome.pdf_integral > 1.0 + 1e-5 {
+                failures.push(format!("pdf integrates to more than 1: {label}"));
+            }
+            // ∫ pdf ≈ 1 − (fraction of draws lost below the horizon): a
+            // binomial count within 5σ (+1 for the rounding of the expectation).
+            let lost = outcome.invalid_expected;
+            let sigma = (lost * (1.0 - lost / CHI2_SAMPLES as f64)).max(0.0).sqrt();
+            if (outcome.invalid_observed as f64 - lost).abs() > 5.0 * sigma + 1.0 {
+                failures.push(format!("lost samples do not match 1 − ∫pdf: {label}"));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn chi2_lambertian() {
+    check_chi2(&lambertian_cases(), 1_000);
+    // A single-lobe cosine sampler loses nothing: ∫ pdf = 1 to quadrature accuracy.
+    let outcome = chi2_of(&lambertian_cases()[0].brdf, wo_at(30.0), 7);
+    assert!(
+        (outcome.pdf_integral - 1.0).abs() < 1e-5,
+        "{}",
+        outcome.summary()
+    );
+}
+
+#[test]
+fn chi2_conductor() {
+    check_chi2(&conductor_cases(), 2_000);
+}
+
+#[test]
+fn chi2_gltf_pbr() {
+    check_chi2(&gltf_cases(), 3_000);
+}
+
+/// The harness has power: it rejects a pdf 10 % too large, a sampler whose α
+/// is 5 % off, a uniform sampler tested against the cosine pdf and a mixture
+/// pdf with the wrong lobe probability — each at the same corrected significance.
+#[test]
+fn chi2_harness_rejects_wrong_pdfs() {
+    let significance = sidak(FAMILY_SIGNIFICANCE, chi2_test_count());
+    let test = Chi2Test {
+        grid: CHI2_GRID,
+        samples: CHI2_SAMPLES,
+        seed: 99,
+    };
+    let wo = wo_at(30.0);
+    let conductor = AnyBrdf::from(GgxConductor::new(GOLD, 0.3));
+    let wider = AnyBrdf::from(GgxConductor::new(GOLD, 0.3 * 1.05));
+    let sample_of = |b: AnyBrdf| {
+        move |rng: &mut Pcg32| b.sample(wo, rng.next_f32(), rng.next_vec2()).map(|s| s.wi)
+    };
+
+    let scaled = test.run(sample_of(conductor), |wi| {
+        1.1 * conductor.pdf(wo, wi) as f64
+    });
+    println!("scaled: {}", scaled.summary());
+    assert!(
+        !scaled.accepts(significance),
+        "pdf × 1.1 accepted: {}",
+        scaled.summary()
+    );
+
+    let mismatched = test.run(sample_of(wider), |wi| conductor.pdf(wo, wi) as f64);
+    println!("mismatched: {}", mismatched.summary());
+    assert!(
+        !mismatched.accepts(significance),
+        "α × 1.05 accepted: {}",
+        mismatched.summary()
+    );
+
+    let lambert = AnyBrdf::from(Lambertian::new(Rgb::ONE));
+    let uniform = test.run(
+        |rng| Some(random_direction(rng)),
+        |wi| lambert.pdf(wo, wi) as f64,
+    );
+    println!("uniform: {}", uniform.summary());
+    assert!(
+        !uniform.accepts(significance),
+        "uniform vs cosine accepted: {}",
+        uniform.summary()
+    );
+
+    // A mixture pdf with a different lobe probability (½) than the sampler's (~0.1).
+    let plastic = AnyBrdf::from(GltfPbr::new(
+        Rgb::new(0.25, 0.40, 0.70),
+        0.0,
+        0.447_214,
+        1.5,
+        1.0,
+        Rgb::ONE,
+    ));
+    let specular_lobe = GgxConductor::new(Rgb::ONE, 0.2);
+    let lambert_lobe = Lambertian::new(Rgb::ONE);
+    let forgetful = test.run(sample_of(plastic), |wi| {
+        0.5 * specular_lobe.pdf(wo, wi) as f64 + 0.5 * lambert_lobe.pdf(wo, wi) as f64
+    });
+    println!("forgetful: {}", forgetful.summary());
+    assert!(
+        !forgetful.accepts(significance),
+        "wrong lobe probability accepted: {}",
+        forgetful.summary()
+    );
+}
+
+// ---------------------------------------------------------------------------
+// 3. White furnace
+// ---------------------------------------------------------------------------
+
+/// Directional albedo ρ(wo) = ∫ f(wo, wi) cos θi dωi by adaptive quadrature,
+/// and an estimate of its quadrature error: the difference of two grid
+/// resolutions (both adaptive to 1e-10 per cell).
+fn albedo(brdf: &AnyBrdf, wo: Vec3) -> (f64, f64) {
+    let integrand = |wi: Vec3| (brdf.eval(wo, wi).max_element() * wi.z) as f64;
+    let coarse = HemisphereGrid {
+        theta_bins: 16,
+        phi_bins: 32,
+    }
+    .integrate_total(integrand, 1e-10);
+    let fine = HemisphereGrid {
+        theta_bins: 32,
+        phi_bins: 64,
+    }
+    .integrate_total(integrand, 1e-10);
+    (fine, (fine - coarse).abs())
+}
+
+/// White BRDFs (base colour / F0 = 1): the directional albedo is ≤ 1 for every
+/// energy-conserving model, and the sampling weights f·cos/pdf estimate it.
+///
+/// The glTF *dielectric* (metallic < 1 with specular > 0) is not energy
+/// conserving at grazing θo: Appendix B weights the diffuse term by
+/// 1 − F(|v·h|), where |v·h| is large for most wi, while the specular peak
+/// sees F(cos θo) — at θo = 80° the white albedo reaches 1.29 (α = 0.05),
+/// 1.10 (α = 0.2), 1.01 (α = 0.5). That is the reference model (the Mitsuba
+/// plugin has the same), so for those cases the test demands ≤ 1 only up to
+/// θo = 30° and otherwise the albedo of the independent f64 transcription.
+#[test]
+fn white_furnace() {
+    // Lambertian albedo 1: exactly 1; the integrand cos θ/π is smooth, the rule
+    // exact to ~1e-12, and the f32 values of 1/π and cos θ add ≤ 1e-7 relative.
+    let lambert = AnyBrdf::from(Lambertian::new(Rgb::ONE));
+    for &theta in &THETA_O_DEGREES {
+        let (rho, _) = albedo(&lambert, wo_at(theta));
+        assert!(
+            (rho - 1.0).abs() < 1e-6,
+            "Lambertian albedo {rho} at θo = {theta}°"
+        );
+    }
+
+    // (case, f64 reference parameters of a glTF dielectric that may exceed 1).
+    let mut white: Vec<(Case, Option<GltfParameters>)> = Vec::new();
+    for alpha in [0.05f32, 0.2, 0.5, 1.0] {
+        let name = format!("conductor F0=1 α={alpha}");
+        white.push((case(name, GgxConductor::new(Rgb::ONE, alpha)), None));
+        for metallic in [0.0f32, 0.5, 1.0] {
+            for specular in [0.0f32, 1.0] {
+                let roughness = alpha.sqrt();
+                let brdf = GltfPbr::new(Rgb::ONE, metallic, roughness, 1.5, specular, Rgb::ONE);
+                let reference = (metallic < 1.0 && specular > 0.0).then_some(GltfParameters {
+                    base_color: DVec3::ONE,
+                    metallic: metallic as f64,
+                    roughness: roughness as f64,
+                    ior: 1.5,
+                    specular_factor: specular as f64,
+                    specular_color: DVec3::ONE,
+                });
+                let name = format!("gltf white m={metallic} s={specular} α={alpha}");
+                white.push((case(name, brdf), reference));
+            }
+        }
+    }
+    let mut failures = Vec::new();
+    for (k, (case, reference)) in white.iter().enumerate() {
+        for &theta in &THETA_O_DEGREES {
+            let wo = wo_at(theta);
+            let (rho, quadrature_error) = albedo(&case.brdf, wo);
+            // Tolerance: the quadrature error estimate plus f32 evaluation (1e-6).
+            let tolerance = quadrature_error + 1e-6;
+            let (mean, std_error) = sampled_albedo(&case.brdf, wo, 500 + k as u64);
+            println!(
+                "{} θo={theta}°: albedo {rho:.6} ± {tolerance:.1e}, sampled {mean:.6} ± {std_error:.1e}",
+                case.name
+            );
+            let must_conserve = reference.is_none() || theta <= 30.0;
+            if must_conserve && rho > 1.0 + tolerance {
+                failures.push(format!(
+                    "{} θo={theta}°: albedo {rho} > 1 (± {tolerance:.1e})",
+                    case.name
+                ));
+            }
+            if let Some(p) = reference {
+                // The same quadrature of the f64 model; pointwise agreement is
+                // 2e-4 relative (see `gltf_matches_independent_f64_model`).
+                let wo64 = wo.as_dvec3();
+                let integrand = |wi: Vec3| gltf_reference(p, wo64, wi.as_dvec3()).x * wi.z as f64;
+                let expected = HemisphereGrid {
+                    theta_bins: 32,
+                    phi_bins: 64,
+                }
+                .integrate_total(integrand, 1e-10);
+                if (rho - expected).abs() > 2e-4 * expected + tolerance {
+                    failures.push(format!(
+                        "{} θo={theta}°: albedo {rho}, f64 model {expected}",
+                        case.name
+                    ));
+                }
+            }
+            // 5 standard errors (a false alarm ≈ 6e-7 per check) plus the quadrature error.
+            if (mean - rho).abs() > 5.0 * std_error + tolerance {
+                failures.push(format!(
+                    "{} θo={theta}°: sampled albedo {mean} ± {std_error:.1e} vs quadrature {rho}",
+                    case.name
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Monte Carlo albedo with the BRDF's own sampler: mean of f·cos/pdf over
+/// 200 000 draws (rejected draws count 0), and its standard error.
+fn sampled_albedo(brdf: &AnyBrdf, wo: Vec3, seed: u64) -> (f64, f64) {
+    let mut rng = Pcg32::new(seed, 11);
+    let n = 200_000;
+    let (mut sum, mut sum2) = (0.0f64, 0.0f64);
+    for _ in 0..n {
+        if let Some(s) = brdf.sample(wo, rng.next_f32(), rng.next_vec2()) {
+            let w = (s.f.max_element() * s.wi.z / s.pdf) as f64;
+            sum += w;
+            sum2 += w * w;
+        }
+    }
+    let mean = sum / n as f64;
+    (
+        mean,
+        ((sum2 / n as f64 - mean * mean).max(0.0) / n as f64).sqrt(),
+    )
+}
+
+// ---------------------------------------------------------------------------
+// 4. Reciprocity
+// ---------------------------------------------------------------------------
+
+/// f(wo, wi) = f(wi, wo) (Helmholtz) at random direction pairs.
+#[test]
+fn reciprocity() {
+    // D, G and the cosines are symmetric expressions (the same f32 operations
+    // in the other order); the Fresnel input |v·h| vs |l·h| differs by ~1 ulp,
+    // which Schlick's (1 − x)⁵ turns into ≤ 5·2⁻²⁴ absolute, ≤ 1.5e-5 relative
+    // to F ≥ F0 = 0.04: 1e-4 relative leaves a margin. The absolute 1e-7 covers
+    // channels where F = w itself is ~0 (never reached by these cases).
+    let mut failures = Vec::new();
+    for (k, case) in all_cases().iter().enumerate() {
+        let mut rng = Pcg32::new(200 + k as u64, 3);
+        for _ in 0..100_000 {
+            let (wo, wi) = (random_direction(&mut rng), random_direction(&mut rng));
+            let (a, b) = (case.brdf.eval(wo, wi), case.brdf.eval(wi, wo));
+            if !close(a, b, 1e-4, 1e-7) && failures.len() < 20 {
+                failures.push(format!(
+                    "{}: f(wo, wi) = {a}, f(wi, wo) = {b} at wo {wo} wi {wi}",
+                    case.name
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+// ---------------------------------------------------------------------------
+// 5. glTF against an independent f64 implementation
+// ---------------------------------------------------------------------------
+
+/// Material parameters as the f64 models take them.
+#[derive(Clone, Copy, Debug)]
+struct GltfParameters {
+    base_color: DVec3,
+    metallic: f64,
+    roughness: f64,
+    ior: f64,
+    specular_factor: f64,
+    specular_color: DVec3,
+}
+
+/// glTF 2.0 Appendix B + KHR_materials_specular, transcribed from the reference
+/// README and the extension text in f64 with the spec's own forms
+/// (D with (n·h)²(α² − 1) + 1, G1 = 2 n·x / (n·x + √(α² + (1 − α²)(n·x)²))),
+/// which differ from the crate's algebraic forms.
+fn gltf_reference(p: &GltfParameters, v: DVec3, l: DVec3) -> DVec3 {
+    let n = DVec3::Z;
+    let (n_dot_v, n_dot_l) = (n.dot(v), n.dot(l));
+    if n_dot_v <= 0.0 || n_dot_l <= 0.0 {
+        return DVec3::ZERO;
+    }
+    let alpha = (p.roughness * p.roughness).max(1e-4);
+    let a2 = alpha * alpha;
+    let h = (v + l).normalize();
+    let n_dot_h = n.dot(h);
+    let d = a2 / (std::f64::consts::PI * (n_dot_h * n_dot_h * (a2 - 1.0) + 1.0).powi(2));
+    let g1 = |c: f64| 2.0 * c / (c + (a2 + (1.0 - a2) * c * c).sqrt());
+    let spec = d * g1(n_dot_l) * g1(n_dot_v) / (4.0 * n_dot_l * n_dot_v);
+    let w = (1.0 - v.dot(h).abs()).clamp(0.0, 1.0).powi(5);
+    let r = (p.ior - 1.0) / (p.ior + 1.0);
+    let f0 = (r * r * p.specular_color).min(DVec3::ONE);
+    let fresnel = f0 + (DVec3::ONE - f0) * w;
+    let dielectric = (1.0 - p.specular_factor * fresnel.max_element()) * p.base_color
+        / std::f64::consts::PI
+        + p.specular_factor * fresnel * spec;
+    let metal = (p.base_color + (DVec3::ONE - p.base_color) * w) * spec;
+    (1.0 - p.metallic) * dielectric + p.metallic * metal
+}
+
+/// The Mitsuba reference plugin's formula (`gltfpbr.py`, ior 1.5, no
+/// KHR_materials_specular): F = 0.04 + 0.96 w, Mitsuba's GGX and separable G.
+fn mitsuba_plugin_reference(
+    base: DVec3,
+    metallic: f64,
+    roughness: f64,
+    v: DVec3,
+    l: DVec3,
+) -> DVec3 {
+    if v.z <= 0.0 || l.z <= 0.0 {
+        return DVec3::ZERO;
+    }
+    let alpha = (roughness * roughness).max(1e-4);
+    let h = (v + l).normalize();
+    // Mitsuba MicrofacetDistribution::eval and smith_g1 (isotropic).
+    let d = 1.0
+        / (std::f64::consts::PI
+            * alpha
+            * alpha
+            * ((h.x * h.x + h.y * h.y) / (alpha * alpha) + h.z * h.z).powi(2));
+    let g1 = |x: DVec3| {
+        2.0 / (1.0 + (1.0 + alpha * alpha * (x.x * x.x + x.y * x.y) / (x.z * x.z)).sqrt())
+    };
+    let spec = d * g1(v) * g1(l) / (4.0 * v.z * l.z);
+    let w = (1.0 - v.dot(h).abs()).clamp(0.0, 1.0).powi(5);
+    let f_metal = base + (DVec3::ONE - base) * w;
+    let f_dielectric = 0.04 + 0.96 * w;
+    (1.0 - metallic) * ((1.0 - f_dielectric) * base / std::f64::consts::PI + f_dielectric * spec)
+        + metallic * f_metal * spec
+}
+
+fn random_parameters(rng: &mut Pcg32) -> GltfParameters {
+    let mut rgb = |scale: f32| {
+        DVec3::new(
+            rng.next_f32() as f64,
+            rng.next_f32() as f64,
+            rng.next_f32() as f64,
+        ) * scale as f64
+    };
+    let base_color = rgb(1.0);
+    let specular_color = rgb(1.5);
+    let pick = |r: f32, choices: [f64; 3]| {
+        if r < 0.75 {
+            choices[(r / 0.25) as usize]
+        } else {
+            r as f64
+        }
+    };
+    // Round every parameter to f32 first so both models see the same numbers.
+    let metallic = pick(rng.next_f32(), [0.0, 0.5, 1.0]) as f32 as f64;
+    let specular_factor = pick(rng.next_f32(), [0.0, 1.0, 0.5]) as f32 as f64;
+    let roughness = (0.223_607 + 0.776_393 * rng.next_f32()) as f64;
+    let ior = (1.0 + 2.0 * rng.next_f32()) as f64;
+    GltfParameters {
+        base_color: base_color.as_vec3().as_dvec3(),
+        metallic,
+        roughness,
+        ior,
+        specular_factor,
+        specular_color: specular_color.as_vec3().as_dvec3(),
+    }
+}
+
+fn gltf_from(p: &GltfParameters) -> GltfPbr {
+    GltfPbr::new(
+        p.base_color.as_vec3(),
+        p.metallic as f32,
+        p.roughness as f32,
+        p.ior as f32,
+        p.specular_factor as f32,
+        p.specular_color.as_vec3(),
+    )
+}
+
+/// `GltfPbr::eval` against the f64 transcriptions, at random parameters
+/// (α ∈ [0.05, 1], metallic and specular 0, ½, 1 or random, ior ∈ [1, 3],
+/// coloured specular up to 1.5) and random directions.
+#[test]
+fn gltf_matches_independent_f64_model() {
+    // Relative 2e-4: f32 evaluation; the largest term is the Fresnel input
+    // |v·h|, whose ~1e-7 absolute error (1 − x)⁵ amplifies to ≲ 1.5e-5 of F0 ≥
+    // 0.04, and D's slope amplifies the ulp error of h by ≲ 1e-5 at α ≥ 0.05.
+    // Absolute 1e-6 (≈ 1e-5 of the smallest diffuse value tested): channels
+    // that are a difference of nearly equal numbers, such as 1 − s·max(F).
+    let mut rng = Pcg32::new(300, 5);
+    let mut failures = Vec::new();
+    for _ in 0..200_000 {
+        let p = random_parameters(&mut rng);
+        let brdf = gltf_from(&p);
+        let (wo, wi) = (random_direction(&mut rng), random_direction(&mut rng));
+        let expected = gltf_reference(&p, wo.as_dvec3(), wi.as_dvec3());
+        let got = brdf.eval(wo, wi);
+        if !close(got, expected.as_vec3(), 2e-4, 1e-6) && failures.len() < 20 {
+            failures.push(format!(
+                "{p:?} wo {wo} wi {wi}: got {got}, expected {expected}"
+            ));
+        }
+    }
+    // The plain glTF model of the reference plugin: ior 1.5, specular 1, colour 1.
+    for _ in 0..100_000 {
+        let mut p = random_parameters(&mut rng);
+        (p.ior, p.specular_factor, p.specular_color) = (1.5, 1.0, DVec3::ONE);
+        let brdf = gltf_from(&p);
+        let (wo, wi) = (random_direction(&mut rng), random_direction(&mut rng));
+        let expected = mitsuba_plugin_reference(
+            p.base_color,
+            p.metallic,
+            p.roughness,
+            wo.as_dvec3(),
+            wi.as_dvec3(),
+        );
+        let got = brdf.eval(wo, wi);
+        // Same tolerance; F0 = ((1.5 − 1)/(1.5 + 1))² is 0.04 to 1 ulp in f32.
+        if !close(got, expected.as_vec3(), 2e-4, 1e-6) && failures.len() < 40 {
+            failures.push(format!(
+                "plugin {p:?} wo {wo} wi {wi}: got {got}, expected {expected}"
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// specular_factor = 0 and metallic = 0 is Lambert base_color/π, sampled by the
+/// cosine lobe only; metallic = 1 is the GGX conductor with F0 = base colour.
+#[test]
+fn gltf_limits_are_lambert_and_conductor() {
+    let mut rng = Pcg32::new(400, 7);
+    for _ in 0..50_000 {
+        let base = Rgb::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
+        let roughness = 0.223_607 + 0.776_393 * rng.next_f32();
+        let ior = 1.0 + 2.0 * rng.next_f32();
+        let (wo, wi) = (random_direction(&mut rng), random_direction(&mut rng));
+        let (u_lobe, u) = (rng.next_f32(), rng.next_vec2());
+
+        // Lambert: the same f32 products (1 · c/π), so equal to 1e-6 relative.
+        let diffuse = AnyBrdf::from(GltfPbr::new(base, 0.0, roughness, ior, 0.0, Rgb::ONE));
+        let lambert = AnyBrdf::from(Lambertian::new(base));
+        assert!(close(diffuse.eval(wo, wi), lambert.eval(wo, wi), 1e-6, 0.0));
+        assert!((diffuse.pdf(wo, wi) - lambert.pdf(wo, wi)).abs() <= 1e-6 * lambert.pdf(wo, wi));
+        let (a, b) = (diffuse.sample(wo, u_lobe, u), lambert.sample(wo, u_lobe, u));
+        assert_eq!(
+            a.map(|s| s.wi),
+            b.map(|s| s.wi),
+            "specular 0 must sample the cosine lobe only"
+        );
+
+        // Conductor: the Fresnel input is wo·h in GltfPbr and wi·h in the
+        // conductor (equal up to ~1 ulp): 1e-5 relative (see `reciprocity`),
+        // plus 1e-7 absolute for a channel of F = w near 0 when base ≈ 0.
+        let metal = AnyBrdf::from(GltfPbr::new(
+            base,
+            1.0,
+            roughness,
+            ior,
+            rng.next_f32(),
+            Rgb::ONE,
+        ));
+        let conductor = AnyBrdf::from(GgxConductor::new(base, roughness * roughness));
+        let (f_metal, f_conductor) = (metal.eval(wo, wi), conductor.eval(wo, wi));
+        assert!(
+            close(f_metal, f_conductor, 1e-5, 1e-7),
+            "{f_metal} vs {f_conductor}"
+        );
+        let (p_metal, p_conductor) = (metal.pdf(wo, wi), conductor.pdf(wo, wi));
+        assert!(
+            (p_metal - p_conductor).abs() <= 1e-6 * p_conductor,
+            "{p_metal} vs {p_conductor}"
+        );
+        let (a, b) = (metal.sample(wo, u_lobe, u), conductor.sample(wo, u_lobe, u));
+        assert_eq!(
+            a.map(|s| s.wi),
+            b.map(|s| s.wi),
+            "metallic 1 must sample the specular lobe only"
+        );
+    }
+}
