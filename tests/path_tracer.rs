@@ -7,9 +7,11 @@ use std::path::Path;
 
 use glam::Vec3;
 use radcache::color::Rgb;
+use radcache::image_io::Image;
 use radcache::integrators::render_with;
+use radcache::lights::environment::EnvironmentMap;
 use radcache::lights::Environment;
-use radcache::scene::description::Material;
+use radcache::scene::description::{Material, PunctualLight};
 use radcache::scene::Scene;
 use radcache::settings::RenderSettings;
 
@@ -147,4 +149,175 @@ fn same_seed_same_image_for_any_thread_count() {
     s.seed = 1;
     let c = render_with(&scene, &camera, &s, false);
     assert_ne!(a.image.pixels, c.image.pixels);
+}
+
+/// A large upward-facing diffuse square at y = 0 seen from straight above.
+fn ground_scene(
+    albedo: f32,
+    lights: Vec<PunctualLight>,
+    env: Option<Environment>,
+) -> (Scene, RenderSettings) {
+    let mut desc = scenes::description(scenes::Camera {
+        // Looking down −Y: rotate the camera's −Z onto −Y.
+        world_from_camera: glam::Affine3A::from_rotation_translation(
+            glam::Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2),
+            Vec3::new(0.0, 4.0, 0.0),
+        ),
+        yfov: 60f32.to_radians(),
+        aspect_ratio: None,
+    });
+    desc.materials.push(scenes::lambert(Vec3::splat(albedo)));
+    let s = 50.0;
+    let ground = [
+        [
+            Vec3::new(-s, 0.0, -s),
+            Vec3::new(-s, 0.0, s),
+            Vec3::new(s, 0.0, s),
+        ],
+        [
+            Vec3::new(-s, 0.0, -s),
+            Vec3::new(s, 0.0, s),
+            Vec3::new(s, 0.0, -s),
+        ],
+    ];
+    scenes::push_flat(&mut desc.mesh, &ground, 0);
+    desc.lights = lights;
+    (
+        Scene::from_description(Path::new("ground"), desc, env),
+        settings(32, 16, 8),
+    )
+}
+
+/// Ground point seen through the centre of pixel (x, y).
+fn ground_point(scene: &Scene, s: &RenderSettings, x: usize, y: usize) -> Vec3 {
+    let camera = scene.camera(None, s.width, s.height).unwrap();
+    let ray = camera.generate_ray(glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+    ray.at(-ray.origin.y / ray.dir.y)
+}
+
+/// Point, spot and directional lights over a Lambertian plane: L = ρ/π · E with
+/// E = I cos θ / d² (point, spot inside its inner cone, 0 outside the outer
+/// cone) or E_⊥ cos θ (directional). The plane cannot see itself, so deeper
+/// bounces add nothing and the only noise is the pixel-area average.
+#[test]
+fn punctual_lights_match_inverse_square_law() {
+    let rho = 0.6f32;
+    let light_pos = Vec3::new(0.3, 2.0, -0.2);
+    let intensity = Rgb::new(5.0, 3.0, 1.0);
+    let cases: Vec<(PunctualLight, Box<dyn Fn(Vec3) -> Rgb>)> = vec![
+        (
+            PunctualLight::Point {
+                position: light_pos,
+                intensity,
+            },
+            Box::new(move |p: Vec3| {
+                let d = light_pos - p;
+                intensity * (d.y / d.length()) / d.length_squared()
+            }),
+        ),
+        (
+            PunctualLight::Directional {
+                direction: Vec3::new(0.6, -0.8, 0.0),
+                irradiance: Rgb::new(2.0, 1.0, 0.5),
+            },
+            Box::new(|_p: Vec3| Rgb::new(2.0, 1.0, 0.5) * 0.8),
+        ),
+    ];
+    for (light, irradiance) in cases {
+        let (scene, s) = ground_scene(rho, vec![light], None);
+        let out = render_with(
+            &scene,
+            &scene.camera(None, s.width, s.height).unwrap(),
+            &s,
+            false,
+        );
+        for (x, y) in [(16, 16), (3, 5), (28, 20), (10, 30)] {
+            let expected =
+                irradiance(ground_point(&scene, &s, x, y)) * (rho / std::f32::consts::PI);
+            let got = out.image.pixels[y * s.width + x];
+            // Pixel-box average of a smooth field vs its centre value: < 0.5 %
+            // here (second-order in the pixel footprint); 1 % bound.
+            for c in 0..3 {
+                assert!(
+                    (got[c] / expected[c] - 1.0).abs() < 0.01,
+                    "{light:?} px ({x},{y}) ch {c}: {got} vs {expected}"
+                );
+            }
+        }
+    }
+    // Spot: full intensity inside the inner cone, dark outside the outer cone.
+    let spot = PunctualLight::Spot {
+        position: Vec3::new(0.0, 2.0, 0.0),
+        direction: Vec3::NEG_Y,
+        intensity: Rgb::splat(4.0),
+        cos_inner: 20f32.to_radians().cos(),
+        cos_outer: 30f32.to_radians().cos(),
+    };
+    let (scene, s) = ground_scene(rho, vec![spot], None);
+    let out = render_with(
+        &scene,
+        &scene.camera(None, s.width, s.height).unwrap(),
+        &s,
+        false,
+    );
+    for y in 0..s.height {
+        for x in 0..s.width {
+            let p = ground_point(&scene, &s, x, y);
+            let d = Vec3::new(0.0, 2.0, 0.0) - p;
+            let cos_axis = d.y / d.length();
+            let got = out.image.pixels[y * s.width + x].x;
+            if cos_axis > 18f32.to_radians().cos() {
+                let expected = 4.0 * cos_axis / d.length_squared() * rho / std::f32::consts::PI;
+                assert!(
+                    (got / expected - 1.0).abs() < 0.01,
+                    "spot inner px ({x},{y}): {got} vs {expected}"
+                );
+            } else if cos_axis < 32f32.to_radians().cos() {
+                assert_eq!(got, 0.0, "spot outer px ({x},{y})");
+            }
+        }
+    }
+}
+
+/// An equirectangular sky whose rows hold max(cos θ, 0): the irradiance on an
+/// upward plane is E = Σ_rows L_row · π (sin²θ_b − sin²θ_a) (exact for the
+/// piecewise-constant map), so L_o = ρ E / π. Exercises map importance sampling,
+/// the direction convention (rows from +Y) and MIS with the BRDF.
+#[test]
+fn environment_map_lights_a_plane_by_its_irradiance() {
+    let (w, h) = (64usize, 32usize);
+    let row_value = |row: usize| -> f32 {
+        let theta = std::f32::consts::PI * (row as f32 + 0.5) / h as f32;
+        theta.cos().max(0.0)
+    };
+    let pixels = (0..w * h).map(|i| Rgb::splat(row_value(i / w))).collect();
+    let map = EnvironmentMap::new(Image {
+        width: w,
+        height: h,
+        pixels,
+    });
+    let mut e = 0.0f64;
+    for row in 0..h {
+        let (a, b) = (
+            row as f64 * std::f64::consts::PI / h as f64,
+            (row + 1) as f64 * std::f64::consts::PI / h as f64,
+        );
+        e += row_value(row) as f64 * std::f64::consts::PI * (b.sin().powi(2) - a.sin().powi(2));
+    }
+    let rho = 0.5;
+    let expected = (rho as f64 * e / std::f64::consts::PI) as f32;
+    let (scene, mut s) = ground_scene(rho, vec![], Some(Environment::Map(map)));
+    s.spp = 256;
+    let out = render_with(
+        &scene,
+        &scene.camera(None, s.width, s.height).unwrap(),
+        &s,
+        false,
+    );
+    let mean = out.image.mean_luminance() as f32;
+    // 1024 pixels × 256 spp of a smooth integrand: σ of the mean ≪ 0.1 %; 0.5 % bound.
+    assert!(
+        (mean / expected - 1.0).abs() < 0.005,
+        "{mean} vs {expected}"
+    );
 }

@@ -3,7 +3,8 @@
 #![allow(dead_code)] // each test crate uses a subset
 
 use glam::{Affine3A, Vec2, Vec3, Vec4};
-use radcache::scene::description::{Camera, Material, SceneDescription, TriangleMesh};
+pub use radcache::scene::description::Camera;
+use radcache::scene::description::{Material, SceneDescription, TriangleMesh};
 
 /// Unit icosphere triangles (CCW seen from outside), `levels` subdivisions.
 pub fn icosphere(levels: u32) -> Vec<[Vec3; 3]> {
