@@ -91,6 +91,52 @@ fn renders_default_scene_with_png_and_stats() {
     assert_eq!(names.len(), 3, "{names:?}");
 }
 
+/// `--env` loads an equirectangular EXR: a constant map of radiance 0.25 around
+/// the scene replaces the default white environment, so background pixels read 0.25.
+#[test]
+fn environment_map_from_the_command_line() {
+    let dir = temp_dir("env");
+    let env = dir.join("sky.exr");
+    let sky = radcache::image_io::Image {
+        width: 16,
+        height: 8,
+        pixels: vec![radcache::color::Rgb::splat(0.25); 128],
+    };
+    radcache::image_io::write_exr(&env, &sky).unwrap();
+    let data = std::env::var("RADCACHE_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data"));
+    let box_glb = data.join("gltf/Box/glTF-Binary/Box.glb");
+    assert!(
+        box_glb.exists(),
+        "glTF samples not found under {} (set RADCACHE_DATA)",
+        data.display()
+    );
+    let out = dir.join("box.exr");
+    let o = radcache(&[
+        "render",
+        box_glb.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--env",
+        env.to_str().unwrap(),
+        "--spp",
+        "2",
+        "--width",
+        "32",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = radcache::image_io::read_exr(&out).unwrap();
+    // The framing camera leaves the image corners to the environment.
+    assert!(
+        (img.get(0, 0) - radcache::color::Rgb::splat(0.25))
+            .abs()
+            .max_element()
+            < 1e-6
+    );
+}
+
 #[test]
 fn bad_command_lines_fail_cleanly() {
     let dir = temp_dir("bad");
