@@ -76,7 +76,7 @@ pub fn render<I: Integrator>(
         ProgressBar::hidden()
     };
 
-    let render_tile = |tile: &Tile| -> (Vec<PixelAccumulator>, Counters) {
+    let render_tile = |tile: &Tile| -> (Vec<(Rgb, Rgb)>, Counters) {
         let mut counters = Counters::default();
         let mut pixels = Vec::with_capacity((tile.x1 - tile.x0) * (tile.y1 - tile.y0));
         for y in tile.y0..tile.y1 {
@@ -97,7 +97,7 @@ pub fn render<I: Integrator>(
                         acc.add_zero();
                     }
                 }
-                pixels.push(acc);
+                pixels.push((acc.mean(), acc.variance_of_mean()));
             }
         }
         progress.inc(1);
@@ -106,7 +106,7 @@ pub fn render<I: Integrator>(
 
     let threads = settings.threads.unwrap_or_else(rayon::current_num_threads);
     let start = Instant::now();
-    let results: Vec<(Vec<PixelAccumulator>, Counters)> =
+    let results: Vec<(Vec<(Rgb, Rgb)>, Counters)> =
         match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
             Ok(pool) => pool.install(|| tiles.par_iter().map(render_tile).collect()),
             // A pool cannot be built (resource limits): render on the global pool.
@@ -131,8 +131,7 @@ pub fn render<I: Integrator>(
         let mut k = 0;
         for y in tile.y0..tile.y1 {
             for x in tile.x0..tile.x1 {
-                image.pixels[y * w + x] = pixels[k].mean();
-                variance.pixels[y * w + x] = pixels[k].variance_of_mean();
+                (image.pixels[y * w + x], variance.pixels[y * w + x]) = pixels[k];
                 k += 1;
             }
         }

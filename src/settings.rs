@@ -18,12 +18,90 @@ pub const DEFAULT_RR_DEPTH: u32 = 5;
 pub const DEFAULT_SEED: u64 = 0;
 /// Largest accepted image side in pixels.
 pub const MAX_RESOLUTION: usize = 16_384;
+/// Largest accepted pixel count (8192²: about 1.6 GB of mean + variance images).
+pub const MAX_PIXELS: usize = 8192 * 8192;
 /// Largest accepted samples per pixel.
 pub const MAX_SPP: u32 = 1 << 24;
 /// Largest accepted max depth.
 pub const MAX_DEPTH_LIMIT: u32 = 1024;
 /// Side of the square render tiles in pixels.
 pub const TILE_SIZE: usize = 16;
+
+// Irradiance cache (`--integrator irradiance-cache`; see `cache` for the equations).
+
+/// Cache quality κ: a record is used at p while κ·max(‖p−p_i‖/R_i, normal term) < 1
+/// (Tabellion & Lamorlette 2004); larger κ = smaller effective radii, more records.
+pub const DEFAULT_CACHE_QUALITY: f32 = 1.0;
+/// Post-overture quality adjustment: the final (read-only) pass uses κ × this,
+/// widening every record so the jittered pixel samples between overture
+/// pixel centres still find records (Mitsuba 0.6 `qualityAdjustment`).
+pub const DEFAULT_CACHE_QUALITY_ADJUSTMENT: f32 = 0.7;
+/// Smallest validity radius, in pixel footprints at the record.
+pub const DEFAULT_CACHE_MIN_RADIUS_PIXELS: f32 = 1.5;
+/// Largest validity radius, in pixel footprints at the record.
+pub const DEFAULT_CACHE_MAX_RADIUS_PIXELS: f32 = 20.0;
+/// Gather strata in θ (M); the gather shoots M × N rays.
+pub const DEFAULT_CACHE_GATHER_THETA: u32 = 16;
+/// Gather strata in φ (N = π M is the usual choice).
+pub const DEFAULT_CACHE_GATHER_PHI: u32 = 48;
+/// Normal cutoff α_max of the Tabellion–Lamorlette metric, in degrees.
+pub const DEFAULT_CACHE_MAX_ANGLE_DEGREES: f32 = 10.0;
+/// Overture pixel spacings, coarse to fine; the last one is followed by the
+/// read-only final pass.
+pub const DEFAULT_CACHE_OVERTURE_SPACINGS: [u32; 4] = [8, 4, 2, 1];
+
+/// Which error metric weights the cache records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CacheMetric {
+    /// Tabellion & Lamorlette 2004: continuous weights with a normal cutoff α_max.
+    #[default]
+    TabellionLamorlette,
+    /// Ward et al. 1988 split-sphere weight 1/ε.
+    Ward,
+}
+
+/// Irradiance-cache parameters (defaults above).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CacheSettings {
+    pub quality: f32,
+    pub quality_adjustment: f32,
+    pub min_radius_pixels: f32,
+    pub max_radius_pixels: f32,
+    pub gather_theta: u32,
+    pub gather_phi: u32,
+    pub max_angle_degrees: f32,
+    pub overture_spacings: Vec<u32>,
+    pub metric: CacheMetric,
+    /// Validity radius from the harmonic mean of hit distances instead of the minimum.
+    pub harmonic_radius: bool,
+    /// Gradient limiting R ≤ E/‖∇E‖.
+    pub gradient_limiting: bool,
+    /// Neighbour clamping R_i ≤ R_j + ‖p_i − p_j‖.
+    pub neighbour_clamping: bool,
+    /// Use the gradients in interpolation.
+    pub use_gradients: bool,
+}
+
+impl Default for CacheSettings {
+    fn default() -> CacheSettings {
+        CacheSettings {
+            quality: DEFAULT_CACHE_QUALITY,
+            quality_adjustment: DEFAULT_CACHE_QUALITY_ADJUSTMENT,
+            min_radius_pixels: DEFAULT_CACHE_MIN_RADIUS_PIXELS,
+            max_radius_pixels: DEFAULT_CACHE_MAX_RADIUS_PIXELS,
+            gather_theta: DEFAULT_CACHE_GATHER_THETA,
+            gather_phi: DEFAULT_CACHE_GATHER_PHI,
+            max_angle_degrees: DEFAULT_CACHE_MAX_ANGLE_DEGREES,
+            overture_spacings: DEFAULT_CACHE_OVERTURE_SPACINGS.to_vec(),
+            metric: CacheMetric::TabellionLamorlette,
+            harmonic_radius: false,
+            gradient_limiting: true,
+            neighbour_clamping: true,
+            use_gradients: true,
+        }
+    }
+}
 
 /// Everything that decides a render's pixels (besides the scene).
 #[derive(Clone, Debug, PartialEq)]
@@ -37,6 +115,8 @@ pub struct RenderSettings {
     pub integrator: IntegratorKind,
     /// Worker threads (None: all cores). Never changes the image.
     pub threads: Option<usize>,
+    /// Irradiance-cache parameters (used by `--integrator irradiance-cache`).
+    pub cache: CacheSettings,
 }
 
 impl Default for RenderSettings {
@@ -50,6 +130,7 @@ impl Default for RenderSettings {
             rr_depth: DEFAULT_RR_DEPTH,
             integrator: IntegratorKind::Path,
             threads: None,
+            cache: CacheSettings::default(),
         }
     }
 }
@@ -67,6 +148,12 @@ impl RenderSettings {
                 self.width, self.height
             ));
         }
+        if self.width * self.height > MAX_PIXELS {
+            return Err(format!(
+                "resolution {}x{} out of range: at most {MAX_PIXELS} pixels",
+                self.width, self.height
+            ));
+        }
         if self.spp == 0 || self.spp > MAX_SPP {
             return Err(format!("--spp {} out of range 1..={MAX_SPP}", self.spp));
         }
@@ -78,6 +165,22 @@ impl RenderSettings {
         }
         if self.threads == Some(0) || self.threads.is_some_and(|t| t > 1024) {
             return Err("--threads must be 1..=1024".to_string());
+        }
+        let c = &self.cache;
+        if !(c.quality.is_finite() && c.quality > 0.0) {
+            return Err(format!("--quality {} must be > 0", c.quality));
+        }
+        if !(c.quality_adjustment > 0.0 && c.quality_adjustment <= 1.0) {
+            return Err("cache quality adjustment must be in (0, 1]".to_string());
+        }
+        if !(c.min_radius_pixels > 0.0 && c.min_radius_pixels <= c.max_radius_pixels) {
+            return Err("cache radius bounds must satisfy 0 < min <= max".to_string());
+        }
+        if c.gather_theta == 0 || c.gather_phi == 0 || c.gather_theta * c.gather_phi > 1 << 16 {
+            return Err("cache gather M x N must be 1..=65536 rays".to_string());
+        }
+        if c.overture_spacings.is_empty() || c.overture_spacings.contains(&0) {
+            return Err("cache overture spacings must be non-empty and >= 1".to_string());
         }
         Ok(())
     }

@@ -160,6 +160,13 @@ fn bad_command_lines_fail_cleanly() {
         &out,
     );
     assert_fails(
+        &radcache(&[
+            "render", &scene, "-o", o, "--width", "16000", "--height", "16000",
+        ]),
+        "pixels",
+        &out,
+    );
+    assert_fails(
         &radcache(&["render", &scene, "-o", o, "--spp", "0"]),
         "--spp",
         &out,
