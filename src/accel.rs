@@ -28,7 +28,7 @@ pub struct TriangleHit {
 /// Per-ray constants of the watertight test (Woop et al. 2013, §3).
 #[derive(Clone, Copy)]
 struct WatertightRay {
-    origin: Vec3,
+    origin: Vec3A,
     kx: usize,
     ky: usize,
     kz: usize,
@@ -40,6 +40,7 @@ struct WatertightRay {
 impl WatertightRay {
     #[inline]
     fn new(origin: Vec3, dir: Vec3) -> WatertightRay {
+        let origin = Vec3A::from(origin);
         let a = dir.abs();
         let kz = if a.x > a.y {
             if a.x > a.z {
@@ -71,7 +72,7 @@ impl WatertightRay {
 
     /// Returns (t, b0, b1, b2) for a hit with 0 < t < tmax.
     #[inline]
-    fn intersect(&self, v: &[Vec3; 3], tmax: f32) -> Option<(f32, f32, f32, f32)> {
+    fn intersect(&self, v: &[Vec3A; 3], tmax: f32) -> Option<(f32, f32, f32, f32)> {
         let (kx, ky, kz) = (self.kx, self.ky, self.kz);
         let a = v[0] - self.origin;
         let b = v[1] - self.origin;
@@ -119,8 +120,9 @@ impl WatertightRay {
 /// The scene's acceleration structure over world-space triangles.
 pub struct Accel {
     bvh: CwBvh,
-    /// Triangle vertices in BVH primitive order (index = obvhs primitive id).
-    vertices: Vec<[Vec3; 3]>,
+    /// Triangle vertices in BVH primitive order (index = obvhs primitive id);
+    /// 16-byte aligned so the per-triangle subtractions use SIMD.
+    vertices: Vec<[Vec3A; 3]>,
     /// BVH primitive id → caller's triangle index.
     original_index: Vec<u32>,
 }
@@ -150,7 +152,7 @@ impl Accel {
         let original_index: Vec<u32> = bvh.primitive_indices.clone();
         let vertices = original_index
             .iter()
-            .map(|&i| triangles[i as usize])
+            .map(|&i| triangles[i as usize].map(Vec3A::from))
             .collect();
         (
             Accel {
