@@ -256,7 +256,7 @@ mod tests {
                 let wt = WatertightRay::new(origin, dir);
                 let hits = q
                     .iter()
-                    .filter(|t| wt.intersect(t, f32::INFINITY).is_some())
+                    .filter(|t| wt.intersect(&t.map(Vec3A::from), f32::INFINITY).is_some())
                     .count();
                 assert!(
                     hits >= 1,
