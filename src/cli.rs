@@ -73,6 +73,12 @@ pub struct RenderOptions {
     /// Allow glTF buffer and image URIs outside the scene's folder.
     #[arg(long)]
     pub allow_external_uris: bool,
+    /// Irradiance-cache quality κ (larger: smaller record radii, more records).
+    #[arg(long, value_name = "κ", default_value_t = settings::DEFAULT_CACHE_QUALITY)]
+    pub quality: f32,
+    /// Irradiance-cache error metric.
+    #[arg(long, value_enum, default_value_t = settings::CacheMetric::TabellionLamorlette)]
+    pub cache_metric: settings::CacheMetric,
 }
 
 #[derive(Debug, Args)]
@@ -93,6 +99,9 @@ pub struct RenderArgs {
     /// Write render statistics as JSON.
     #[arg(long, value_name = "STATS.json")]
     pub stats_json: Option<PathBuf>,
+    /// Irradiance cache: write the record-placement view (PNG).
+    #[arg(long, value_name = "OUT.png")]
+    pub debug_records: Option<PathBuf>,
     /// No progress bar and no summary on stderr.
     #[arg(short, long)]
     pub quiet: bool,

@@ -12,7 +12,7 @@ use crate::cli::{Cli, Command, CompareArgs, RenderArgs, RenderOptions};
 use crate::compare;
 use crate::error::Error;
 use crate::image_io::{self, atomic_write};
-use crate::integrators::render_with;
+use crate::integrators::render_with_report;
 use crate::lights::environment::EnvironmentMap;
 use crate::lights::Environment;
 use crate::scene::{self, Scene, SceneOptions};
@@ -72,6 +72,11 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
         max_depth: options.max_depth,
         integrator: options.integrator,
         threads: options.threads,
+        cache: crate::settings::CacheSettings {
+            quality: options.quality,
+            metric: options.cache_metric,
+            ..crate::settings::CacheSettings::default()
+        },
         ..RenderSettings::default()
     };
     provisional.validate().map_err(Error::Usage)?;
@@ -132,6 +137,9 @@ fn render_command(args: &RenderArgs) -> Result<(), Error> {
     if let Some(p) = &args.stats_json {
         check_output(p, "json")?;
     }
+    if let Some(p) = &args.debug_records {
+        check_output(p, "png")?;
+    }
     if !args.exposure.is_finite() {
         return Err(Error::Usage(format!(
             "--exposure {}: must be finite",
@@ -161,12 +169,20 @@ fn render_command(args: &RenderArgs) -> Result<(), Error> {
         );
     }
 
-    let out = render_with(scene, camera, settings, !args.quiet);
+    let (out, cache_report) = render_with_report(scene, camera, settings, !args.quiet);
 
     // Outputs: EXR, then the optional preview and stats; each written atomically.
     image_io::write_exr(&args.output, &out.image)?;
     if let Some(p) = &args.png {
         image_io::write_png_preview(p, &out.image, args.exposure)?;
+    }
+    if let Some(p) = &args.debug_records {
+        let records = cache_report
+            .as_ref()
+            .map(|r| r.cache.records.as_slice())
+            .unwrap_or_default();
+        let rgb = crate::cache::debug::record_view(&out.image, records, args.exposure);
+        image_io::write_png_rgb8(p, out.image.width, out.image.height, &rgb)?;
     }
     let c = &out.counters;
     if c.nonfinite_samples > 0 {
@@ -176,7 +192,7 @@ fn render_command(args: &RenderArgs) -> Result<(), Error> {
         );
     }
     let seconds = total.elapsed().as_secs_f64();
-    let stats = json!({
+    let mut stats = json!({
         "scene": args.scene.display().to_string(),
         "integrator": settings.integrator.name(),
         "width": settings.width,
@@ -203,6 +219,12 @@ fn render_command(args: &RenderArgs) -> Result<(), Error> {
         "lights": scene.lights.lights.len(),
         "mean_luminance": out.image.mean_luminance(),
     });
+    if let (Some(report), Some(map)) = (&cache_report, stats.as_object_mut()) {
+        if let serde_json::Value::Object(cache_stats) = report.to_json() {
+            map.extend(cache_stats);
+        }
+        map.insert("quality".into(), json!(settings.cache.quality));
+    }
     if let Some(p) = &args.stats_json {
         write_json(p, &stats)?;
     }

@@ -7,6 +7,7 @@
 pub mod accel;
 pub mod bench;
 pub mod brdf;
+pub mod cache;
 pub mod camera;
 pub mod cli;
 pub mod color;

@@ -2,7 +2,9 @@
 //! `render::<I>()` in [`render_with`]; inside, everything is static.
 //!
 //! - `path`: the reference path tracer (NEE + MIS, Russian roulette).
+//! - `irradiance_cache`: irradiance caching with gradients (diffuse baseline).
 
+pub mod irradiance_cache;
 pub mod path;
 
 use crate::camera::PerspectiveCamera;
@@ -27,6 +29,8 @@ pub enum IntegratorKind {
     /// Reference path tracer: next-event estimation with MIS, Russian roulette.
     #[default]
     Path,
+    /// Irradiance cache with Ward–Heckbert gradients (diffuse indirect from records).
+    IrradianceCache,
 }
 
 impl IntegratorKind {
@@ -34,6 +38,7 @@ impl IntegratorKind {
     pub fn name(self) -> &'static str {
         match self {
             IntegratorKind::Path => "path",
+            IntegratorKind::IrradianceCache => "irradiance-cache",
         }
     }
 }
@@ -45,13 +50,29 @@ pub fn render_with(
     settings: &RenderSettings,
     show_progress: bool,
 ) -> RenderOutput {
+    render_with_report(scene, camera, settings, show_progress).0
+}
+
+/// [`render_with`], also returning the cache's report for caching integrators.
+pub fn render_with_report(
+    scene: &Scene,
+    camera: &PerspectiveCamera,
+    settings: &RenderSettings,
+    show_progress: bool,
+) -> (RenderOutput, Option<irradiance_cache::CacheReport>) {
     match settings.integrator {
         IntegratorKind::Path => {
             let integrator = path::PathIntegrator {
                 max_depth: settings.max_depth,
                 rr_depth: settings.rr_depth,
             };
-            render(scene, camera, settings, &integrator, show_progress)
+            let out = render(scene, camera, settings, &integrator, show_progress);
+            (out, None)
+        }
+        IntegratorKind::IrradianceCache => {
+            let (out, report) =
+                irradiance_cache::render_irradiance_cache(scene, camera, settings, show_progress);
+            (out, Some(report))
         }
     }
 }

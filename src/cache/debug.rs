@@ -1,0 +1,52 @@
+//! Record-placement view (Mitsuba 0.6 `irrcache` debug mode): the rendered
+//! image, dimmed, with every record's validity circle (radius R / footprint,
+//! in pixels, as seen at the record) and a bright centre dot, coloured by the
+//! overture pass that created it (coarse = red … fine = blue). Where the dots
+//! crowd is where the gathers — the cache's cost — went.
+
+use crate::image_io::Image;
+
+use super::IrradianceRecord;
+
+/// Colours of passes 0, 1, 2, 3, 4+ (sRGB 8-bit).
+const PASS_COLOURS: [[u8; 3]; 5] = [
+    [255, 64, 64],
+    [255, 192, 0],
+    [64, 220, 64],
+    [64, 160, 255],
+    [200, 100, 255],
+];
+
+/// 8-bit sRGB RGB bytes (rows from the top) of the placement view over `image`.
+pub fn record_view(image: &Image, records: &[IrradianceRecord], exposure_stops: f32) -> Vec<u8> {
+    let (w, h) = (image.width, image.height);
+    let mut rgb: Vec<u8> = image
+        .to_srgb8(exposure_stops)
+        .into_iter()
+        .map(|v| v / 3)
+        .collect();
+    let mut put = |x: i64, y: i64, colour: [u8; 3]| {
+        if x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h {
+            let i = 3 * (y as usize * w + x as usize);
+            rgb[i..i + 3].copy_from_slice(&colour);
+        }
+    };
+    for r in records {
+        let colour = PASS_COLOURS[(r.pass as usize).min(PASS_COLOURS.len() - 1)];
+        let (cx, cy) = (r.pixel[0] as f32 + 0.5, r.pixel[1] as f32 + 0.5);
+        let radius = (r.radius / r.pixel_footprint.max(1e-12)).min((w + h) as f32);
+        // Circle outline: enough steps for one pixel per step.
+        let steps = ((2.0 * std::f32::consts::PI * radius).ceil() as usize).clamp(8, 4096);
+        let dim = colour.map(|c| c / 2);
+        for s in 0..steps {
+            let a = 2.0 * std::f32::consts::PI * s as f32 / steps as f32;
+            put(
+                (cx + radius * a.cos()).floor() as i64,
+                (cy + radius * a.sin()).floor() as i64,
+                dim,
+            );
+        }
+        put(cx as i64, cy as i64, colour);
+    }
+    rgb
+}

@@ -1,0 +1,324 @@
+//! Filling the cache: overture passes over the image at coarse-to-fine pixel
+//! spacing (Mitsuba 0.6 `irrcache` "overture"; Křivánek et al. 2008 course,
+//! ch. 3), then a read-only final pass (the integrator).
+//!
+//! Determinism: a pass visits the pixel centres on its spacing grid tile by
+//! tile. A tile sees the records merged before the pass (through the index)
+//! plus its own new records in creation order, never another tile's, so what it
+//! creates does not depend on scheduling. After the pass the tile buffers are
+//! merged in tile order, neighbour clamping runs in that order, and the index
+//! is rebuilt; a record's gather streams are keyed by (pass, pixel). Hence the
+//! cache, and the image, are identical for any thread count.
+//!
+//! Radius of a new record (in this order):
+//! 1. R = ½ · min hit distance of gather rays ≤ 80° from the normal (or the
+//!    harmonic mean of those distances, `harmonic_radius`);
+//! 2. gradient limiting: R ≤ E_c / ‖∇_t E_c‖ for every channel;
+//! 3. clamp to [R_min, R_max] = [min, max] pixels × the pixel footprint at the
+//!    record (from the camera; the cache is used only at camera-ray hits); if
+//!    R was raised to R_min, ∇_t is scaled by R/R_min (Křivánek et al. 2006);
+//! 4. at merge, neighbour clamping R_i ≤ R_j + ‖p_i − p_j‖ both ways, for all
+//!    pairs whose spheres overlap (R_j ≥ R_min, so step 3's bound survives).
+
+use std::time::Instant;
+
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+use crate::camera::PerspectiveCamera;
+use crate::math::sampler::hash2;
+use crate::scene::Scene;
+use crate::settings::{RenderSettings, TILE_SIZE};
+use crate::stats::Counters;
+
+use super::gather::{gather, GatherQuery, GatherScratch};
+use super::{lambertian_part, IrradianceCache, IrradianceRecord, Metric, MIN_WEIGHT};
+use crate::integrators::path::{shading_frame, PathParams};
+
+/// What filling cost, per pass.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct FillReport {
+    /// Pixel spacing of each overture pass.
+    pub spacings: Vec<u32>,
+    /// Records created by each pass (before merge; all are kept).
+    pub pass_records: Vec<usize>,
+    /// Wall-clock seconds of each pass (gathers + merge + index rebuild).
+    pub pass_seconds: Vec<f64>,
+    /// Seconds spent merging and neighbour clamping, all passes.
+    pub merge_seconds: f64,
+    /// Cache lookups made by the overture passes, and how many found records.
+    pub lookups: u64,
+    pub hits: u64,
+    /// Gather rays (first segments; their path continuations are in `counters`).
+    pub gather_rays: u64,
+    /// Radii shrunk by neighbour clamping, and by gradient limiting.
+    pub neighbour_clamped: u64,
+    pub gradient_limited: u64,
+    /// Rays and shadow rays of the overture (camera rays, gathers, continuations).
+    pub counters: Counters,
+}
+
+/// World size of one pixel at `p` on the plane with normal `n`: the square root
+/// of the area the pixel's footprint covers on that plane.
+pub fn pixel_footprint(camera: &PerspectiveCamera, x: usize, y: usize, p: Vec3, n: Vec3) -> f32 {
+    let on_plane = |fx: f32, fy: f32| {
+        let r = camera.generate_ray(Vec2::new(fx, fy));
+        let denominator = r.dir.dot(n);
+        if denominator.abs() < 1e-6 {
+            return None;
+        }
+        let t = (p - r.origin).dot(n) / denominator;
+        (t > 0.0).then(|| r.at(t))
+    };
+    let (fx, fy) = (x as f32 + 0.5, y as f32 + 0.5);
+    match (
+        on_plane(fx, fy),
+        on_plane(fx + 1.0, fy),
+        on_plane(fx, fy + 1.0),
+    ) {
+        (Some(c), Some(a), Some(b)) => (a - c).cross(b - c).length().sqrt(),
+        _ => {
+            // Grazing plane: distance × the angle between neighbouring pixel rays.
+            let c = camera.generate_ray(Vec2::new(fx, fy));
+            let a = camera.generate_ray(Vec2::new(fx + 1.0, fy));
+            (p - c.origin).length() * c.dir.angle_between(a.dir)
+        }
+    }
+}
+
+struct TileOutput {
+    records: Vec<IrradianceRecord>,
+    counters: Counters,
+    lookups: u64,
+    hits: u64,
+    gather_rays: u64,
+    gradient_limited: u64,
+}
+
+/// Fill the cache with the overture passes `settings.cache.overture_spacings`.
+pub fn fill(
+    scene: &Scene,
+    camera: &PerspectiveCamera,
+    settings: &RenderSettings,
+    params: PathParams,
+) -> (IrradianceCache, FillReport) {
+    let c = &settings.cache;
+    let metric = Metric::new(c.metric, c.quality, c.max_angle_degrees);
+    let final_quality = c.quality * c.quality_adjustment;
+    let mut cache = IrradianceCache {
+        use_gradients: c.use_gradients,
+        min_quality: final_quality,
+        ..IrradianceCache::default()
+    };
+    let mut report = FillReport {
+        spacings: c.overture_spacings.clone(),
+        ..FillReport::default()
+    };
+    let (w, h) = (settings.width, settings.height);
+    let tiles: Vec<[usize; 4]> = (0..h.div_ceil(TILE_SIZE))
+        .flat_map(|ty| {
+            (0..w.div_ceil(TILE_SIZE)).map(move |tx| {
+                [
+                    tx * TILE_SIZE,
+                    ty * TILE_SIZE,
+                    ((tx + 1) * TILE_SIZE).min(w),
+                    ((ty + 1) * TILE_SIZE).min(h),
+                ]
+            })
+        })
+        .collect();
+    let threads = settings.threads.unwrap_or_else(rayon::current_num_threads);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .ok();
+
+    for (pass, &spacing) in c.overture_spacings.iter().enumerate() {
+        let start = Instant::now();
+        let spacing = spacing as usize;
+        let run_tile = |tile: &[usize; 4]| -> TileOutput {
+            let mut out = TileOutput {
+                records: Vec::new(),
+                counters: Counters::default(),
+                lookups: 0,
+                hits: 0,
+                gather_rays: 0,
+                gradient_limited: 0,
+            };
+            let mut scratch = GatherScratch::default();
+            for y in (tile[1]..tile[3]).filter(|y| y % spacing == 0) {
+                for x in (tile[0]..tile[2]).filter(|x| x % spacing == 0) {
+                    visit_pixel(
+                        scene,
+                        camera,
+                        settings,
+                        params,
+                        &cache,
+                        &metric,
+                        (pass, x, y),
+                        &mut scratch,
+                        &mut out,
+                    );
+                }
+            }
+            out
+        };
+        let outputs: Vec<TileOutput> = match &pool {
+            Some(pool) => pool.install(|| tiles.par_iter().map(run_tile).collect()),
+            None => tiles.par_iter().map(run_tile).collect(),
+        };
+
+        // Merge in tile order, then neighbour clamping, then a new index.
+        let merge_start = Instant::now();
+        let first_new = cache.records.len();
+        let mut created = 0;
+        for o in outputs {
+            created += o.records.len();
+            cache.records.extend(o.records);
+            report.counters.merge(&o.counters);
+            report.lookups += o.lookups;
+            report.hits += o.hits;
+            report.gather_rays += o.gather_rays;
+            report.gradient_limited += o.gradient_limited;
+        }
+        if c.neighbour_clamping {
+            report.neighbour_clamped += neighbour_clamp(&mut cache.records, first_new);
+        }
+        cache.rebuild_index(final_quality);
+        report.merge_seconds += merge_start.elapsed().as_secs_f64();
+        report.pass_records.push(created);
+        report.pass_seconds.push(start.elapsed().as_secs_f64());
+    }
+    (cache, report)
+}
+
+/// Overture work at one pixel centre: look up; on a miss gather a new record.
+#[allow(clippy::too_many_arguments)]
+fn visit_pixel(
+    scene: &Scene,
+    camera: &PerspectiveCamera,
+    settings: &RenderSettings,
+    params: PathParams,
+    cache: &IrradianceCache,
+    metric: &Metric,
+    (pass, x, y): (usize, usize, usize),
+    scratch: &mut GatherScratch,
+    out: &mut TileOutput,
+) {
+    let c = &settings.cache;
+    // The camera ray through the pixel centre and its cacheable hit.
+    let ray = camera.generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+    out.counters.rays += 1;
+    let Some(hit) = scene.intersect(&ray) else {
+        return;
+    };
+    let material = &scene.materials[hit.material as usize];
+    let (frame, ng) = shading_frame(&hit, material.double_sided);
+    let wo = frame.to_local(-ray.dir);
+    let brdf = material.brdf_at(&scene.textures, hit.uv);
+    if lambertian_part(&brdf, wo).is_none() {
+        return;
+    }
+
+    // Lookup: merged records plus this tile's own, in creation order.
+    let (_, mut weight) = cache.accumulate(hit.p, frame.n, metric);
+    for r in &out.records {
+        weight += metric.weight(r, hit.p, frame.n).unwrap_or(0.0);
+    }
+    out.lookups += 1;
+    if weight > MIN_WEIGHT {
+        out.hits += 1;
+        return;
+    }
+
+    // Gather a new record.
+    let pixel = (y * settings.width + x) as u32;
+    let query = GatherQuery {
+        p: hit.p,
+        frame,
+        ng,
+        depth: 1,
+        theta_strata: c.gather_theta,
+        phi_strata: c.gather_phi,
+        seed: settings.seed,
+        key: hash2(pass as u32, pixel),
+    };
+    let g = gather(scene, params, &query, scratch, &mut out.counters);
+    out.gather_rays += u64::from(c.gather_theta * c.gather_phi);
+
+    // Validity radius: distances, gradient limit, pixel-footprint clamp.
+    let mut radius = if c.harmonic_radius {
+        g.harmonic_distance
+    } else {
+        0.5 * g.min_distance
+    };
+    if c.gradient_limiting {
+        for ch in 0..3 {
+            let norm = g.grad_t[ch].length();
+            if norm > 0.0 && g.irradiance[ch] / norm < radius {
+                radius = g.irradiance[ch] / norm;
+                out.gradient_limited += 1;
+            }
+        }
+    }
+    let footprint = pixel_footprint(camera, x, y, hit.p, ng);
+    let (r_min, r_max) = (
+        c.min_radius_pixels * footprint,
+        c.max_radius_pixels * footprint,
+    );
+    let mut grad_t = g.grad_t;
+    if radius < r_min {
+        let scale = (radius / r_min).max(0.0);
+        grad_t = grad_t.map(|v| v * scale);
+        radius = r_min;
+    }
+    radius = radius.min(r_max);
+    out.records.push(IrradianceRecord {
+        p: hit.p,
+        n: frame.n,
+        irradiance: g.irradiance,
+        grad_t,
+        grad_r: g.grad_r,
+        radius,
+        pixel_footprint: footprint,
+        pixel: [x as u16, y as u16],
+        pass: pass as u16,
+    });
+}
+
+/// Neighbour clamping (Křivánek et al. 2006): R_i ≤ R_j + ‖p_i − p_j‖ and
+/// R_j ≤ R_i + ‖p_i − p_j‖ for every new record i (index ≥ `first_new`, in
+/// order) and every record j whose sphere overlaps its own. Returns how many
+/// radii shrank.
+pub fn neighbour_clamp(records: &mut [IrradianceRecord], first_new: usize) -> u64 {
+    if first_new == records.len() {
+        return 0;
+    }
+    let index = super::SphereIndex::build(
+        records.iter().map(|r| r.p).collect(),
+        records.iter().map(|r| r.radius).collect(),
+    );
+    let mut shrunk = 0;
+    let mut neighbours = Vec::new();
+    for i in first_new..records.len() {
+        neighbours.clear();
+        index.for_each_overlapping(records[i].p, records[i].radius, |j| neighbours.push(j));
+        neighbours.sort_unstable();
+        for &j in &neighbours {
+            let j = j as usize;
+            if j == i {
+                continue;
+            }
+            let d = (records[i].p - records[j].p).length();
+            if records[i].radius > records[j].radius + d {
+                records[i].radius = records[j].radius + d;
+                shrunk += 1;
+            }
+            if records[j].radius > records[i].radius + d {
+                records[j].radius = records[i].radius + d;
+                shrunk += 1;
+            }
+        }
+    }
+    shrunk
+}
