@@ -37,6 +37,24 @@ pub enum Command {
     Compare(CompareArgs),
     /// Measure ray and path-sample throughput on a scene.
     Bench(BenchArgs),
+    /// Hemispherical harmonics: accuracy report and micro-benchmarks.
+    #[command(subcommand)]
+    Hsh(HshCommand),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum HshCommand {
+    /// Orthonormality, lobe projection and tilt-rotation errors per band count.
+    Accuracy {
+        /// Report one band count only (2..=10); default: all.
+        #[arg(long)]
+        bands: Option<usize>,
+        /// Print one JSON object instead of tables.
+        #[arg(long)]
+        json: bool,
+    },
+    /// ns per basis evaluation, gather projection and record rotation (JSON).
+    Bench,
 }
 
 /// Options that decide the rendered pixels.

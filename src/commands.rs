@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use serde_json::json;
 
-use crate::cli::{Cli, Command, CompareArgs, RenderArgs, RenderOptions};
+use crate::cli::{Cli, Command, CompareArgs, HshCommand, RenderArgs, RenderOptions};
 use crate::compare;
 use crate::error::Error;
 use crate::image_io::{self, atomic_write};
@@ -24,6 +24,20 @@ pub fn run(cli: Cli) -> Result<(), Error> {
         Command::Render(args) => render_command(&args),
         Command::Compare(args) => compare_command(&args),
         Command::Bench(args) => crate::bench::bench_command(&args),
+        Command::Hsh(HshCommand::Accuracy { bands, json }) => {
+            let report =
+                crate::hsh::accuracy_report(bands).map_err(|e| Error::Usage(e.to_string()))?;
+            if json {
+                println!("{}", report.to_json());
+            } else {
+                println!("{report}");
+            }
+            Ok(())
+        }
+        Command::Hsh(HshCommand::Bench) => {
+            println!("{:#}", crate::hsh::benchmark());
+            Ok(())
+        }
     }
 }
 

@@ -16,6 +16,7 @@ pub mod compare;
 pub mod error;
 pub mod film;
 pub mod geometry;
+pub mod hsh;
 pub mod image_io;
 pub mod integrators;
 pub mod lights;

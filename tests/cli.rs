@@ -274,3 +274,30 @@ fn compare_reports_json_and_rejects_mismatched_sizes() {
         stderr(&bad)
     );
 }
+
+/// `radcache hsh accuracy --json` prints the documented object; a bad band count
+/// is a one-line error.
+#[test]
+fn hsh_accuracy_json_and_bad_bands() {
+    let o = radcache(&["hsh", "accuracy", "--bands", "6", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for key in ["orthonormality", "phong", "ggx", "rotation"] {
+        assert!(
+            v[key].as_array().is_some_and(|a| !a.is_empty()),
+            "missing {key}"
+        );
+    }
+    let phong = v["phong"].as_array().unwrap();
+    let e20 = phong
+        .iter()
+        .find(|r| r["exponent"] == 20.0 && r["theta_o_deg"] == 0.0 && r["bands"] == 6)
+        .expect("Phong e=20, θo=0, n=6 row");
+    // The independent figure: ≈ 18 % (±1 percentage point).
+    let err = e20["rel_l2_error"].as_f64().unwrap();
+    assert!((err - 0.18).abs() < 0.01, "{err}");
+    let bad = radcache(&["hsh", "accuracy", "--bands", "11"]);
+    assert!(!bad.status.success());
+    assert!(stderr(&bad).contains("--bands 11"), "{}", stderr(&bad));
+    assert_eq!(stderr(&bad).trim().lines().count(), 1);
+}

@@ -204,7 +204,8 @@ fn punctual_lights_match_inverse_square_law() {
     let rho = 0.6f32;
     let light_pos = Vec3::new(0.3, 2.0, -0.2);
     let intensity = Rgb::new(5.0, 3.0, 1.0);
-    let cases: Vec<(PunctualLight, Box<dyn Fn(Vec3) -> Rgb>)> = vec![
+    type Irradiance = Box<dyn Fn(Vec3) -> Rgb>;
+    let cases: Vec<(PunctualLight, Irradiance)> = vec![
         (
             PunctualLight::Point {
                 position: light_pos,
