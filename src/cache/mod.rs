@@ -93,6 +93,16 @@ pub fn lambertian_part(brdf: &AnyBrdf, wo: Vec3) -> Option<(Rgb, bool)> {
     match brdf {
         AnyBrdf::Lambertian(l) => Some((l.albedo * INV_PI, true)),
         AnyBrdf::Conductor(_) => None,
+        // f = kd/π + a specular lobe: the kd/π part is exactly Lambertian.
+        AnyBrdf::ModifiedPhong(b) => {
+            (b.kd().max_element() > 0.0).then_some((b.kd() * INV_PI, b.ks() == Rgb::ZERO))
+        }
+        AnyBrdf::BlinnPhong(b) => {
+            (b.kd().max_element() > 0.0).then_some((b.kd() * INV_PI, b.ks() == Rgb::ZERO))
+        }
+        AnyBrdf::Ward(b) => {
+            (b.kd().max_element() > 0.0).then_some((b.kd() * INV_PI, b.ks() == Rgb::ZERO))
+        }
         AnyBrdf::GltfPbr(b) => {
             let (m, s) = (b.metallic(), b.specular_factor());
             if m >= 1.0 || b.base_color.max_element() <= 0.0 {
