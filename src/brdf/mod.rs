@@ -52,6 +52,7 @@
 pub mod blinn_phong;
 pub mod conductor;
 pub mod gltf_pbr;
+pub mod hsh_table;
 pub mod lambertian;
 pub mod measured;
 pub mod microfacet;

@@ -1,0 +1,669 @@
+//! BRDFs pre-projected into hemispherical harmonics: the tables that let the
+//! radiance cache shade with one dot product (ARCHITECTURE.md, "BRDF
+//! pre-projection"; Křivánek et al., TVCG 2005, §4; Gautron et al. 2004, §4).
+//!
+//! For outgoing `wo` the table holds, per colour channel,
+//! `f_i(wo) = ∫_Ω+ f_r(wo, wi) cos θi H_i(wi) dωi`, so that for incident
+//! radiance with HSH coefficients λ (same local frame)
+//! `L_o(wo) = ∫ L f_r cos dωi = Σ_i λ_i f_i(wo)` up to the band limit.
+//!
+//! # Layout
+//! - **Isotropic** BRDFs (f invariant under a common rotation of wo, wi about
+//!   z, checked numerically): `f_i(θo)` at φo = 0 on `THETA_BINS` cell-centred
+//!   nodes θo_k = (k + ½)·(π/2)/K, linearly interpolated (clamped at the
+//!   ends). A query at azimuth φo rotates the table's vector about z by +φo
+//!   (exact): ⟨Rz(−φo)λ, f⟩ = ⟨λ, Rz(φo) f⟩ because z-rotations are
+//!   orthogonal on the hemisphere.
+//! - **Anisotropic** BRDFs: `f_i(θo, φo)` on K × `PHI_BINS` nodes (φo
+//!   periodic), bilinear; no rotation.
+//!
+//! # Quadrature
+//! Product rule over the incident hemisphere: Gauss–Legendre in μ = cos θi
+//! on [0, 1] and the periodic trapezoid rule in φi (spectrally accurate for
+//! smooth periodic integrands). [`QUADRATURE_DEFAULT`] resolves lobes down to
+//! GGX α ≈ 0.05; the unit tests check it against a rule with twice the nodes
+//! in each variable. Exactly Lambertian BRDFs use a small rule that is exact
+//! for them (f cos H_i is a polynomial of degree ≤ 10 in μ times cos mφ).
+//!
+//! # Band selection
+//! The relative L2 truncation error of f·cos at n bands, over wi and wo
+//! (wo weighted by solid angle), follows from Parseval on the hemisphere:
+//! `e_n² = ∫ (‖g_wo‖² − Σ_{i<n²} f_i(wo)²) dωo / ∫ ‖g_wo‖² dωo` with
+//! `g_wo(wi) = f_r cos θi`. [`BandReport::chosen`] is the smallest n ≤ 10
+//! with `e_n ≤ tolerance` (default 5 %), or `None`: "not cacheable" (the
+//! radiance cache path-traces such surfaces).
+//!
+//! # File format (`.hsh`, little-endian, version [`FORMAT_VERSION`])
+//! `b"RCHSHTB\0"`, u32 version, u32 bands, u32 theta bins, u32 phi bins
+//! (1 = isotropic), 32-byte source hash, 10 × f64 band errors, u64 payload
+//! length in f32s, payload `[node][channel][coefficient]` f32, then a u64
+//! FNV-1a hash of everything before it. [`HshBrdfTable::read`] refuses a file
+//! whose version, source hash, sizes, checksum or values do not match.
+
+use std::f64::consts::PI;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+
+use crate::brdf::AnyBrdf;
+use crate::color::Rgb;
+use crate::hsh::basis::eval_recurrence;
+use crate::hsh::quadrature::gauss_legendre;
+use crate::hsh::rotation::rotate_z;
+use crate::hsh::{RgbCoefficients, MAX_BANDS, MAX_COEFFICIENTS};
+
+/// Version of the `.hsh` file layout; bump on any change of layout or math.
+pub const FORMAT_VERSION: u32 = 1;
+/// θo nodes of a table (ARCHITECTURE.md asks ≥ 32).
+pub const THETA_BINS: usize = 64;
+/// φo nodes of an anisotropic table.
+pub const PHI_BINS: usize = 32;
+/// Default relative L2 tolerance of band selection (issue 4).
+pub const DEFAULT_TOLERANCE: f64 = 0.05;
+
+const MAGIC: &[u8; 8] = b"RCHSHTB\0";
+
+/// Node counts (μ, φ) of the incident-hemisphere product rule.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Quadrature {
+    pub mu: usize,
+    pub phi: usize,
+}
+
+/// The rule tables are baked with (see the module doc).
+pub const QUADRATURE_DEFAULT: Quadrature = Quadrature { mu: 128, phi: 256 };
+/// Exact for Lambertian f·cos·H_i up to 10 bands.
+const QUADRATURE_LAMBERTIAN: Quadrature = Quadrature { mu: 8, phi: 24 };
+
+/// Errors reading or writing a table.
+#[derive(Debug, thiserror::Error)]
+pub enum HshTableError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: not a radcache HSH table ({reason})")]
+    Corrupt { path: PathBuf, reason: String },
+    #[error("{path}: table format version {found}, this radcache reads version {FORMAT_VERSION}; rebake it")]
+    Version { path: PathBuf, found: u32 },
+    #[error("{path}: stale table — its source changed since it was baked; rebake it")]
+    Stale { path: PathBuf },
+}
+
+/// Relative L2 truncation error per band count and the chosen band count.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BandReport {
+    /// (bands, relative L2 error) for bands = 1..=10.
+    pub errors: Vec<(usize, f64)>,
+    /// Smallest band count meeting the tolerance; `None` = not cacheable.
+    pub chosen: Option<usize>,
+    pub tolerance: f64,
+}
+
+impl BandReport {
+    fn from_errors(errors: [f64; MAX_BANDS], tolerance: f64) -> BandReport {
+        let errors: Vec<(usize, f64)> = (1..=MAX_BANDS).zip(errors).collect();
+        let chosen = errors
+            .iter()
+            .find(|(_, e)| *e <= tolerance)
+            .map(|(n, _)| (*n).max(2));
+        BandReport {
+            errors,
+            chosen,
+            tolerance,
+        }
+    }
+
+    /// Error at `bands` (1..=10).
+    pub fn error(&self, bands: usize) -> f64 {
+        self.errors[bands.clamp(1, MAX_BANDS) - 1].1
+    }
+}
+
+/// A baked table (see the module doc).
+#[derive(Clone, Debug, PartialEq)]
+pub struct HshBrdfTable {
+    bands: usize,
+    theta_bins: usize,
+    /// 1 for isotropic tables.
+    phi_bins: usize,
+    /// Relative L2 errors for 1..=10 bands (from the bake's 10-band projection).
+    errors: [f64; MAX_BANDS],
+    /// `[node][channel][coefficient]`, node = θ index · phi_bins + φ index.
+    data: Vec<f32>,
+}
+
+/// Incident-direction rule with all basis values precomputed.
+struct Rule {
+    directions: Vec<DVec3>,
+    weights: Vec<f64>,
+    /// `[node][MAX_COEFFICIENTS]`.
+    basis: Vec<f64>,
+}
+
+impl Rule {
+    fn new(q: Quadrature) -> Rule {
+        let mu_rule = gauss_legendre(q.mu);
+        let mut rule = Rule {
+            directions: Vec::with_capacity(q.mu * q.phi),
+            weights: Vec::with_capacity(q.mu * q.phi),
+            basis: vec![0.0; q.mu * q.phi * MAX_COEFFICIENTS],
+        };
+        for &(x, w) in &mu_rule {
+            // μ = (x + 1)/2 on [0, 1]; dω = dμ dφ.
+            let mu = 0.5 * (x + 1.0);
+            let s = (1.0 - mu * mu).max(0.0).sqrt();
+            for k in 0..q.phi {
+                let phi = 2.0 * PI * (k as f64 + 0.5) / q.phi as f64;
+                rule.directions
+                    .push(DVec3::new(s * phi.cos(), s * phi.sin(), mu));
+                rule.weights.push(0.5 * w * 2.0 * PI / q.phi as f64);
+            }
+        }
+        for (d, h) in rule
+            .directions
+            .iter()
+            .zip(rule.basis.chunks_exact_mut(MAX_COEFFICIENTS))
+        {
+            eval_recurrence(MAX_BANDS, d.x, d.y, d.z, h);
+        }
+        rule
+    }
+}
+
+/// f_i(wo) for all 100 coefficients and ‖f cos‖² per channel.
+fn project_at(brdf: &AnyBrdf, wo: Vec3, rule: &Rule) -> ([[f64; MAX_COEFFICIENTS]; 3], [f64; 3]) {
+    let mut c = [[0.0f64; MAX_COEFFICIENTS]; 3];
+    let mut norm2 = [0.0f64; 3];
+    for ((d, &w), h) in rule
+        .directions
+        .iter()
+        .zip(&rule.weights)
+        .zip(rule.basis.chunks_exact(MAX_COEFFICIENTS))
+    {
+        let f = brdf.eval(wo, d.as_vec3());
+        if f == Rgb::ZERO {
+            continue;
+        }
+        for ch in 0..3 {
+            let g = f64::from(f[ch]) * d.z;
+            if g == 0.0 {
+                continue;
+            }
+            norm2[ch] += w * g * g;
+            let wg = w * g;
+            for (ci, hi) in c[ch].iter_mut().zip(h) {
+                *ci += wg * hi;
+            }
+        }
+    }
+    (c, norm2)
+}
+
+/// Whether f is invariant under rotating wo and wi together about z (checked
+/// at fixed pseudo-random direction pairs to 1e-4 relative).
+pub fn is_isotropic(brdf: &AnyBrdf) -> bool {
+    let dir = |a: f32, b: f32| {
+        let z = 0.1 + 0.85 * a;
+        let r = (1.0 - z * z).sqrt();
+        let phi = 2.0 * std::f32::consts::PI * b;
+        Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    };
+    let rotate = |v: Vec3, a: f32| {
+        let (s, c) = a.sin_cos();
+        Vec3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
+    };
+    let mut state = 0x9e37_79b9u32;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        state as f32 / u32::MAX as f32
+    };
+    for _ in 0..24 {
+        let wo = dir(next(), next());
+        let wi = dir(next(), next());
+        let a = 6.0 * next();
+        let f0 = brdf.eval(wo, wi);
+        let f1 = brdf.eval(rotate(wo, a), rotate(wi, a));
+        let scale = f0.max_element().max(f1.max_element()).max(1e-6);
+        if (f0 - f1).abs().max_element() > 1e-4 * scale {
+            return false;
+        }
+    }
+    true
+}
+
+/// Whether the BRDF is exactly Lambertian (the small exact rule applies).
+fn is_lambertian(brdf: &AnyBrdf) -> bool {
+    match brdf {
+        AnyBrdf::Lambertian(_) => true,
+        AnyBrdf::GltfPbr(b) => b.metallic() == 0.0 && b.specular_factor() == 0.0,
+        _ => false,
+    }
+}
+
+fn theta_node(k: usize, bins: usize) -> f64 {
+    (k as f64 + 0.5) * 0.5 * PI / bins as f64
+}
+
+fn phi_node(k: usize, bins: usize) -> f64 {
+    2.0 * PI * k as f64 / bins as f64
+}
+
+/// Project `brdf` at every table node with `quadrature`; returns the 10-band
+/// coefficients per node and channel, ‖g‖² per node and channel.
+fn project_nodes(
+    brdf: &AnyBrdf,
+    theta_bins: usize,
+    phi_bins: usize,
+    quadrature: Quadrature,
+) -> Vec<([[f64; MAX_COEFFICIENTS]; 3], [f64; 3])> {
+    let q = if is_lambertian(brdf) {
+        QUADRATURE_LAMBERTIAN
+    } else {
+        quadrature
+    };
+    let rule = Rule::new(q);
+    (0..theta_bins * phi_bins)
+        .into_par_iter()
+        .map(|node| {
+            let (t, p) = (
+                theta_node(node / phi_bins, theta_bins),
+                phi_node(node % phi_bins, phi_bins),
+            );
+            let wo = DVec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos()).as_vec3();
+            project_at(brdf, wo, &rule)
+        })
+        .collect()
+}
+
+/// Relative L2 errors for 1..=10 bands from node projections (module doc).
+fn truncation_errors(
+    nodes: &[([[f64; MAX_COEFFICIENTS]; 3], [f64; 3])],
+    theta_bins: usize,
+    phi_bins: usize,
+) -> [f64; MAX_BANDS] {
+    let mut residual = [0.0f64; MAX_BANDS];
+    let mut total = 0.0f64;
+    for (node, (c, norm2)) in nodes.iter().enumerate() {
+        // Solid-angle weight of the θo cell (midpoint rule in θo).
+        let w = theta_node(node / phi_bins, theta_bins).sin();
+        for ch in 0..3 {
+            total += w * norm2[ch];
+            let mut captured = 0.0;
+            let mut i = 0;
+            for (n, r) in residual.iter_mut().enumerate() {
+                while i < (n + 1) * (n + 1) {
+                    captured += c[ch][i] * c[ch][i];
+                    i += 1;
+                }
+                *r += w * (norm2[ch] - captured).max(0.0);
+            }
+        }
+    }
+    if total <= 0.0 {
+        return [0.0; MAX_BANDS];
+    }
+    residual.map(|r| (r / total).sqrt())
+}
+
+/// Truncation errors and the band choice for `brdf` at `tolerance`.
+pub fn band_report(brdf: &AnyBrdf, tolerance: f64) -> BandReport {
+    let phi_bins = if is_isotropic(brdf) { 1 } else { PHI_BINS };
+    // A coarser θo grid suffices for the error integral.
+    let theta_bins = 16;
+    let nodes = project_nodes(brdf, theta_bins, phi_bins, QUADRATURE_DEFAULT);
+    BandReport::from_errors(truncation_errors(&nodes, theta_bins, phi_bins), tolerance)
+}
+
+impl HshBrdfTable {
+    /// Bake `brdf` with `bands` (1..=10) bands on the default grids.
+    ///
+    /// # Panics
+    /// If `bands` is 0 or above 10.
+    pub fn bake(brdf: &AnyBrdf, bands: usize) -> HshBrdfTable {
+        Self::bake_with(brdf, bands, QUADRATURE_DEFAULT)
+    }
+
+    /// [`bake`](Self::bake) with an explicit incident quadrature (tests).
+    pub fn bake_with(brdf: &AnyBrdf, bands: usize, quadrature: Quadrature) -> HshBrdfTable {
+        assert!(
+            (1..=MAX_BANDS).contains(&bands),
+            "bands {bands} not in 1..=10"
+        );
+        let phi_bins = if is_isotropic(brdf) { 1 } else { PHI_BINS };
+        let nodes = project_nodes(brdf, THETA_BINS, phi_bins, quadrature);
+        let errors = truncation_errors(&nodes, THETA_BINS, phi_bins);
+        let n2 = bands * bands;
+        let mut data = Vec::with_capacity(nodes.len() * 3 * n2);
+        for (c, _) in &nodes {
+            for channel in c {
+                data.extend(channel[..n2].iter().map(|&v| v as f32));
+            }
+        }
+        HshBrdfTable {
+            bands,
+            theta_bins: THETA_BINS,
+            phi_bins,
+            errors,
+            data,
+        }
+    }
+
+    pub fn bands(&self) -> usize {
+        self.bands
+    }
+
+    pub fn is_isotropic(&self) -> bool {
+        self.phi_bins == 1
+    }
+
+    /// Band report of the bake (errors from its 10-band projection).
+    pub fn band_report(&self, tolerance: f64) -> BandReport {
+        BandReport::from_errors(self.errors, tolerance)
+    }
+
+    /// Bytes of coefficient data.
+    pub fn size_bytes(&self) -> usize {
+        self.data.len() * std::mem::size_of::<f32>()
+    }
+
+    /// Interpolated f_i at the table's local wo parametrisation, leading `N2`
+    /// coefficients; for isotropic tables at φo = 0 (no rotation).
+    #[inline]
+    fn interpolate<const N2: usize>(&self, wo: Vec3) -> RgbCoefficients<N2> {
+        debug_assert!(N2 <= self.bands * self.bands);
+        let n2 = self.bands * self.bands;
+        let theta = wo.z.clamp(-1.0, 1.0).acos();
+        let x = (theta / (0.5 * std::f32::consts::PI)) * self.theta_bins as f32 - 0.5;
+        let x = x.clamp(0.0, (self.theta_bins - 1) as f32);
+        let k0 = (x as usize).min(self.theta_bins - 1);
+        let k1 = (k0 + 1).min(self.theta_bins - 1);
+        let tx = x - k0 as f32;
+        let mut out = RgbCoefficients::<N2>::default();
+        let mut add = |node: usize, w: f32| {
+            if w == 0.0 {
+                return;
+            }
+            let base = node * 3 * n2;
+            for (ch, channel) in out.channels.iter_mut().enumerate() {
+                let src = &self.data[base + ch * n2..base + ch * n2 + N2];
+                for (o, s) in channel.0.iter_mut().zip(src) {
+                    *o += w * s;
+                }
+            }
+        };
+        if self.phi_bins == 1 {
+            add(k0, 1.0 - tx);
+            add(k1, tx);
+        } else {
+            let phi = wo.y.atan2(wo.x).rem_euclid(2.0 * std::f32::consts::PI);
+            let y = phi / (2.0 * std::f32::consts::PI) * self.phi_bins as f32;
+            let j0 = (y as usize) % self.phi_bins;
+            let j1 = (j0 + 1) % self.phi_bins;
+            let ty = y - y.floor();
+            let pb = self.phi_bins;
+            add(k0 * pb + j0, (1.0 - tx) * (1.0 - ty));
+            add(k0 * pb + j1, (1.0 - tx) * ty);
+            add(k1 * pb + j0, tx * (1.0 - ty));
+            add(k1 * pb + j1, tx * ty);
+        }
+        out
+    }
+
+    /// f_i(wo) in the local frame of `wo` (z-rotated for isotropic tables),
+    /// leading `N2` coefficients (N2 ≤ bands²).
+    #[inline]
+    pub fn coefficients<const N2: usize>(&self, wo: Vec3) -> RgbCoefficients<N2> {
+        let mut f = self.interpolate::<N2>(wo);
+        if self.phi_bins == 1 && (wo.x != 0.0 || wo.y != 0.0) {
+            let phi = wo.y.atan2(wo.x);
+            for c in &mut f.channels {
+                rotate_z(c, phi);
+            }
+        }
+        f
+    }
+
+    /// Outgoing radiance Σ_i λ_i f_i(wo) for incident coefficients `incident`
+    /// in the same local frame (not clamped; the caller clamps at 0).
+    #[inline]
+    pub fn shade<const N2: usize>(&self, wo: Vec3, incident: &RgbCoefficients<N2>) -> Rgb {
+        let f = self.coefficients::<N2>(wo);
+        let mut out = [0.0f32; 3];
+        for (o, (a, b)) in out
+            .iter_mut()
+            .zip(f.channels.iter().zip(incident.channels.iter()))
+        {
+            *o = a.0.iter().zip(b.0.iter()).map(|(x, y)| x * y).sum();
+        }
+        Rgb::from_array(out)
+    }
+
+    /// Reconstructed f_r(wo, wi)·cos θi from the table (for plots and tests).
+    pub fn reconstruct(&self, wo: Vec3, wi: Vec3) -> Rgb {
+        crate::with_band_count!(self.bands, N2 => {
+            let f = self.coefficients::<N2>(wo);
+            f.eval(wi)
+        })
+        .unwrap_or_else(|| {
+            // One band: the constant H_0^0 = 1/√(2π).
+            let f = self.interpolate::<1>(wo);
+            let h = (0.5 / std::f32::consts::PI).sqrt();
+            Rgb::new(f.channels[0].0[0], f.channels[1].0[0], f.channels[2].0[0]) * h
+        })
+    }
+
+    /// Write the table atomically (temporary file + rename) to `path`.
+    pub fn write(&self, path: &Path, source_hash: &[u8; 32]) -> Result<(), HshTableError> {
+        let mut bytes = Vec::with_capacity(96 + self.data.len() * 4);
+        bytes.extend_from_slice(MAGIC);
+        for v in [
+            FORMAT_VERSION,
+            self.bands as u32,
+            self.theta_bins as u32,
+            self.phi_bins as u32,
+        ] {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        bytes.extend_from_slice(source_hash);
+        for e in self.errors {
+            bytes.extend_from_slice(&e.to_le_bytes());
+        }
+        bytes.extend_from_slice(&(self.data.len() as u64).to_le_bytes());
+        for v in &self.data {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        let check = fnv1a(&bytes);
+        bytes.extend_from_slice(&check.to_le_bytes());
+        crate::image_io::atomic_write(path, |w| w.write_all(&bytes)).map_err(|e| {
+            HshTableError::Io {
+                path: path.to_path_buf(),
+                source: std::io::Error::other(e.to_string()),
+            }
+        })
+    }
+
+    /// Read a table, refusing it unless it was baked from `expected_source_hash`
+    /// with this format version and is intact.
+    pub fn read(
+        path: &Path,
+        expected_source_hash: &[u8; 32],
+    ) -> Result<HshBrdfTable, HshTableError> {
+        let bytes = std::fs::read(path).map_err(|source| HshTableError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_bytes(path, &bytes, expected_source_hash)
+    }
+
+    fn from_bytes(
+        path: &Path,
+        bytes: &[u8],
+        expected_source_hash: &[u8; 32],
+    ) -> Result<HshBrdfTable, HshTableError> {
+        let corrupt = |reason: &str| HshTableError::Corrupt {
+            path: path.to_path_buf(),
+            reason: reason.to_string(),
+        };
+        const HEADER: usize = 8 + 16 + 32 + 80 + 8;
+        if bytes.len() < HEADER + 8 || &bytes[..8] != MAGIC {
+            return Err(corrupt("bad magic or truncated header"));
+        }
+        let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
+        let version = u32_at(8);
+        if version != FORMAT_VERSION {
+            return Err(HshTableError::Version {
+                path: path.to_path_buf(),
+                found: version,
+            });
+        }
+        let (body, tail) = bytes.split_at(bytes.len() - 8);
+        if fnv1a(body) != u64::from_le_bytes(tail.try_into().unwrap()) {
+            return Err(corrupt("checksum mismatch (truncated or modified)"));
+        }
+        let (bands, theta_bins, phi_bins) = (
+            u32_at(12) as usize,
+            u32_at(16) as usize,
+            u32_at(20) as usize,
+        );
+        if !(1..=MAX_BANDS).contains(&bands)
+            || !(2..=4096).contains(&theta_bins)
+            || !(1..=4096).contains(&phi_bins)
+        {
+            return Err(corrupt("band count or grid out of range"));
+        }
+        if &bytes[24..56] != expected_source_hash {
+            return Err(HshTableError::Stale {
+                path: path.to_path_buf(),
+            });
+        }
+        let mut errors = [0.0f64; MAX_BANDS];
+        for (i, e) in errors.iter_mut().enumerate() {
+            let o = 56 + 8 * i;
+            *e = f64::from_le_bytes(bytes[o..o + 8].try_into().unwrap());
+        }
+        let len = u64::from_le_bytes(bytes[136..144].try_into().unwrap()) as usize;
+        if len != theta_bins * phi_bins * 3 * bands * bands || body.len() != HEADER + 4 * len {
+            return Err(corrupt("payload size does not match the header"));
+        }
+        let data: Vec<f32> = body[HEADER..]
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .collect();
+        if data.iter().any(|v| !v.is_finite()) || errors.iter().any(|e| !e.is_finite()) {
+            return Err(corrupt("non-finite values"));
+        }
+        Ok(HshBrdfTable {
+            bands,
+            theta_bins,
+            phi_bins,
+            errors,
+            data,
+        })
+    }
+}
+
+/// 64-bit FNV-1a (integrity check of the file, not a cryptographic hash).
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::brdf::{GgxConductor, Lambertian, ModifiedPhong};
+
+    fn lambert() -> AnyBrdf {
+        Lambertian::new(Rgb::new(0.8, 0.5, 0.2)).into()
+    }
+
+    #[test]
+    fn lambertian_table_is_exact_at_two_bands() {
+        let t = HshBrdfTable::bake(&lambert(), 4);
+        let r = t.band_report(DEFAULT_TOLERANCE);
+        // cos θ = (H_0^0 + H_1^0)·const: in the 2-band span exactly.
+        assert!(r.error(2) < 1e-6, "{r:?}");
+        assert!(r.error(1) > 0.1);
+        assert_eq!(r.chosen, Some(2));
+        // Uniform unit radiance: λ_0 = √(2π), others 0 → L_o = albedo.
+        let mut l = RgbCoefficients::<16>::default();
+        for c in &mut l.channels {
+            c.0[0] = (2.0 * std::f32::consts::PI).sqrt();
+        }
+        for theta in [0.0f32, 0.5, 1.2] {
+            let wo = Vec3::new(theta.sin() * 0.6, theta.sin() * 0.8, theta.cos());
+            let lo = t.shade(wo, &l);
+            assert!(
+                (lo - Rgb::new(0.8, 0.5, 0.2)).abs().max_element() < 1e-5,
+                "{lo}"
+            );
+        }
+    }
+
+    #[test]
+    fn quadrature_error_is_below_truncation_error() {
+        // "The table, not the integration, limits accuracy": per θo node, the
+        // L2 change of the 10-band coefficients when the nodes are doubled in
+        // both variables is < 10 % of the 10-band truncation residual
+        // ‖g − P₁₀ g‖ (or < 1e-5 of ‖g‖ where the residual is tiny). Near
+        // grazing the forward peak narrows like α·cos θo and the quadrature
+        // error grows, but the truncation residual grows faster.
+        for b in [
+            AnyBrdf::from(GgxConductor::new(Rgb::splat(0.9), 0.1)),
+            AnyBrdf::from(GgxConductor::new(Rgb::splat(0.9), 0.3)),
+            AnyBrdf::from(ModifiedPhong::new(Rgb::splat(0.2), Rgb::splat(0.7), 50.0)),
+        ] {
+            let coarse = project_nodes(&b, 32, 1, QUADRATURE_DEFAULT);
+            let fine = project_nodes(&b, 32, 1, Quadrature { mu: 256, phi: 512 });
+            for (k, ((a, _), (c, n2))) in coarse.iter().zip(&fine).enumerate() {
+                for ch in 0..3 {
+                    let diff: f64 = a[ch].iter().zip(&c[ch]).map(|(x, y)| (x - y).powi(2)).sum();
+                    let captured: f64 = c[ch].iter().map(|v| v * v).sum();
+                    let residual = (n2[ch] - captured).max(0.0).sqrt();
+                    let bound = (0.1 * residual).max(1e-5 * n2[ch].sqrt());
+                    assert!(
+                        diff.sqrt() <= bound,
+                        "{b:?} node {k}: quadrature change {} > bound {bound} (residual {residual})",
+                        diff.sqrt()
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn file_round_trip_and_refusals() {
+        let b: AnyBrdf = ModifiedPhong::new(Rgb::splat(0.2), Rgb::splat(0.5), 20.0).into();
+        let t = HshBrdfTable::bake(&b, 6);
+        let dir = std::env::temp_dir().join(format!("radcache-hsh-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("phong.hsh");
+        let hash = [7u8; 32];
+        t.write(&path, &hash).unwrap();
+        assert_eq!(HshBrdfTable::read(&path, &hash).unwrap(), t);
+        assert!(matches!(
+            HshBrdfTable::read(&path, &[8u8; 32]),
+            Err(HshTableError::Stale { .. })
+        ));
+        let mut bytes = std::fs::read(&path).unwrap();
+        bytes[200] ^= 1;
+        std::fs::write(&path, &bytes).unwrap();
+        assert!(matches!(
+            HshBrdfTable::read(&path, &hash),
+            Err(HshTableError::Corrupt { .. })
+        ));
+        std::fs::write(&path, &bytes[..100]).unwrap();
+        assert!(matches!(
+            HshBrdfTable::read(&path, &hash),
+            Err(HshTableError::Corrupt { .. })
+        ));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
