@@ -40,6 +40,97 @@ pub enum Command {
     /// Hemispherical harmonics: accuracy report and micro-benchmarks.
     #[command(subcommand)]
     Hsh(HshCommand),
+    // BRDF library (issue 4).
+    /// The BRDF library (brdfs/): list, show, add, bake and plot entries.
+    #[command(subcommand)]
+    Brdf(BrdfCommand),
+    /// Path tracer at increasing spp and the cache integrators vs a reference:
+    /// time, relMSE, RMSE, FLIP and the equal-error speed-up.
+    Validate(ValidateArgs),
+}
+
+// ---------------------------------------------------------------- validate
+
+#[derive(Debug, Args)]
+pub struct ValidateArgs {
+    /// Scene file (.gltf, .glb or a .toml render description).
+    pub scene: PathBuf,
+    /// Reference EXR (default: a path-traced one at --reference-spp).
+    #[arg(long, value_name = "REF.exr")]
+    pub reference: Option<PathBuf>,
+    /// spp of the path-traced reference when --reference is not given.
+    #[arg(long, default_value_t = crate::validate::DEFAULT_REFERENCE_SPP)]
+    pub reference_spp: u32,
+    /// Path-tracer spp of the comparison runs (comma-separated).
+    #[arg(long, value_delimiter = ',', default_values_t = crate::validate::DEFAULT_PATH_SPP)]
+    pub path_spp: Vec<u32>,
+    /// Cache integrators to measure (comma-separated), each at --spp.
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [IntegratorKind::IrradianceCache, IntegratorKind::RadianceCache])]
+    pub caches: Vec<IntegratorKind>,
+    #[command(flatten)]
+    pub options: RenderOptions,
+    /// Side-by-side PNG: reference, path tracer at about the cache's time, the
+    /// first cache, and their FLIP heat maps.
+    #[arg(long, value_name = "OUT.png")]
+    pub png: Option<PathBuf>,
+    /// Exposure of the PNG panels in stops.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub exposure: f32,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+// ---------------------------------------------------------------- BRDF library
+
+/// `radcache brdf …`: the library is `--brdfs DIR` (env RADCACHE_BRDFS, else
+/// ./brdfs, else the repository's brdfs/), data files come from `--data DIR`.
+#[derive(Debug, Subcommand)]
+pub enum BrdfCommand {
+    /// Every entry: name, model, HSH band count meeting its tolerance (or
+    /// "not cacheable") and the relative L2 projection error there.
+    List {
+        /// Print one JSON array instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// One entry: parameters, directional albedo at θo = 0°…80°, projection error per band count.
+    Show {
+        /// Library entry name.
+        name: String,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Add a measured file (.bsdf RGL, .binary MERL): write its descriptor
+    /// (with the file's sha256), copy or reference the data, bake its table.
+    Add {
+        /// The measured file.
+        file: PathBuf,
+        /// Entry name (default: from the file name).
+        #[arg(long)]
+        name: Option<String>,
+    },
+    /// Bake the HSH table of one entry (or all) into brdfs/baked/NAME.hsh.
+    Bake {
+        /// Library entry name.
+        #[arg(required_unless_present = "all", conflicts_with = "all")]
+        name: Option<String>,
+        /// Bake every entry.
+        #[arg(long)]
+        all: bool,
+        /// Band count (1..=10; default: the descriptor's, else the smallest meeting the tolerance).
+        #[arg(long, value_parser = clap::value_parser!(u8).range(1..=10))]
+        bands: Option<u8>,
+    },
+    /// Polar plots (plane of incidence) of f·cos θi and its HSH reconstruction at several θo.
+    Plot {
+        /// Library entry name.
+        name: String,
+        /// Output PNG.
+        #[arg(short, long, value_name = "OUT.png")]
+        output: PathBuf,
+    },
 }
 
 #[derive(Debug, Subcommand)]
@@ -97,11 +188,21 @@ pub struct RenderOptions {
     /// Irradiance-cache error metric.
     #[arg(long, value_enum, default_value_t = settings::CacheMetric::TabellionLamorlette)]
     pub cache_metric: settings::CacheMetric,
+    /// Radiance cache: force every untextured material to N HSH bands (2..=10;
+    /// default: per material, the smallest count within --tolerance).
+    #[arg(long, value_name = "N")]
+    pub bands: Option<usize>,
+    /// Radiance cache: relative L2 projection error a material's band count must meet.
+    #[arg(long, default_value_t = settings::DEFAULT_RADIANCE_TOLERANCE)]
+    pub tolerance: f64,
+    /// BRDF library and data folders: the global `--brdfs` / `--data`, filled in by `commands::run`.
+    #[arg(skip)]
+    pub library: crate::scene::LibraryLocation,
 }
 
 #[derive(Debug, Args)]
 pub struct RenderArgs {
-    /// Scene file (.gltf or .glb).
+    /// Scene file (.gltf or .glb, or a .toml render description binding BRDF library entries).
     pub scene: PathBuf,
     /// Output EXR (linear RGB, f32).
     #[arg(short, long, value_name = "OUT.exr")]

@@ -25,3 +25,4 @@ pub mod render;
 pub mod scene;
 pub mod settings;
 pub mod stats;
+pub mod validate;

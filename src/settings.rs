@@ -50,6 +50,43 @@ pub const DEFAULT_CACHE_MAX_ANGLE_DEGREES: f32 = 10.0;
 /// read-only final pass.
 pub const DEFAULT_CACHE_OVERTURE_SPACINGS: [u32; 4] = [8, 4, 2, 1];
 
+// Radiance cache (`--integrator radiance-cache`; see `cache::radiance`). It
+// shares the irradiance cache's quality, radii, metric and overture settings.
+
+/// Gather strata in θ (M, cosine-stratified as the irradiance cache's); the
+/// radiance gather shoots M × N rays.
+pub const DEFAULT_RADIANCE_GATHER_THETA: u32 = DEFAULT_CACHE_GATHER_THETA;
+/// Gather strata in φ (N).
+pub const DEFAULT_RADIANCE_GATHER_PHI: u32 = DEFAULT_CACHE_GATHER_PHI;
+/// Relative L2 tolerance of a material's HSH projection (issue 4: 5 %).
+pub const DEFAULT_RADIANCE_TOLERANCE: f64 = 0.05;
+/// BRDF samples the overture follows from a non-cached camera hit to place
+/// depth-2 records on the surfaces it reflects.
+pub const DEFAULT_RADIANCE_PROBES: u32 = 4;
+
+/// Radiance-cache parameters (defaults above).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RadianceSettings {
+    pub gather_theta: u32,
+    pub gather_phi: u32,
+    pub tolerance: f64,
+    /// Force every untextured material to this band count (2..=10).
+    pub bands: Option<usize>,
+    pub probes: u32,
+}
+
+impl Default for RadianceSettings {
+    fn default() -> RadianceSettings {
+        RadianceSettings {
+            gather_theta: DEFAULT_RADIANCE_GATHER_THETA,
+            gather_phi: DEFAULT_RADIANCE_GATHER_PHI,
+            tolerance: DEFAULT_RADIANCE_TOLERANCE,
+            bands: None,
+            probes: DEFAULT_RADIANCE_PROBES,
+        }
+    }
+}
+
 /// Which error metric weights the cache records.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -115,8 +152,10 @@ pub struct RenderSettings {
     pub integrator: IntegratorKind,
     /// Worker threads (None: all cores). Never changes the image.
     pub threads: Option<usize>,
-    /// Irradiance-cache parameters (used by `--integrator irradiance-cache`).
+    /// Cache parameters shared by the irradiance and radiance caches.
     pub cache: CacheSettings,
+    /// Radiance-cache parameters (`--integrator radiance-cache`).
+    pub radiance: RadianceSettings,
 }
 
 impl Default for RenderSettings {
@@ -131,6 +170,7 @@ impl Default for RenderSettings {
             integrator: IntegratorKind::Path,
             threads: None,
             cache: CacheSettings::default(),
+            radiance: RadianceSettings::default(),
         }
     }
 }
@@ -178,6 +218,19 @@ impl RenderSettings {
         }
         if c.gather_theta == 0 || c.gather_phi == 0 || c.gather_theta * c.gather_phi > 1 << 16 {
             return Err("cache gather M x N must be 1..=65536 rays".to_string());
+        }
+        let r = &self.radiance;
+        if r.bands.is_some_and(|b| !(2..=10).contains(&b)) {
+            return Err(format!(
+                "--bands {} out of range 2..=10",
+                r.bands.unwrap_or(0)
+            ));
+        }
+        if r.gather_theta == 0 || r.gather_phi == 0 || r.gather_theta * r.gather_phi > 1 << 16 {
+            return Err("radiance gather M x N must be 1..=65536 rays".to_string());
+        }
+        if !(r.tolerance.is_finite() && r.tolerance > 0.0) {
+            return Err(format!("--tolerance {} must be > 0", r.tolerance));
         }
         if c.overture_spacings.is_empty() || c.overture_spacings.contains(&0) {
             return Err("cache overture spacings must be non-empty and >= 1".to_string());

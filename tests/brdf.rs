@@ -30,9 +30,14 @@ mod common;
 use common::chi2::{sidak, Chi2Test, HemisphereGrid};
 use common::Pcg32;
 use glam::{DVec3, Vec3};
-use radcache::brdf::{AnyBrdf, BlinnPhong, GgxConductor, GltfPbr, Lambertian, ModifiedPhong, Ward};
+use radcache::brdf::measured::{fits, merl, MerlBrdf, RglBrdf};
+use radcache::brdf::{
+    AnyBrdf, AshikhminShirley, BlinnPhong, CookTorrance, GgxConductor, GgxPlastic, GltfPbr,
+    Lafortune, LafortuneLobe, Lambertian, ModifiedPhong, Ward,
+};
 use radcache::color::Rgb;
 use radcache::math::sampling::sample_uniform_hemisphere;
+use std::sync::OnceLock;
 
 /// Outgoing polar angles of the sweep.
 const THETA_O_DEGREES: [f32; 4] = [0.0, 30.0, 60.0, 80.0];
@@ -205,13 +210,177 @@ fn ward_cases() -> Vec<Case> {
     ]
 }
 
-fn all_cases() -> Vec<Case> {
+/// Cook–Torrance: a sharp gold specular-only lobe, a plastic-like mixed one,
+/// a rough metal with a little diffuse and the roughest (α = 1) lobe.
+fn cook_torrance_cases() -> Vec<Case> {
+    let ct = |kd: Rgb, f0: Rgb, alpha: f32| {
+        case(
+            format!("cook-torrance kd={kd} f0={f0} α={alpha}"),
+            CookTorrance::new(kd, f0, alpha).unwrap(),
+        )
+    };
+    vec![
+        case("cook-torrance default", CookTorrance::default()),
+        ct(Rgb::ZERO, GOLD, 0.05),
+        ct(Rgb::new(0.5, 0.3, 0.1), Rgb::splat(0.04), 0.2),
+        ct(Rgb::splat(0.1), Rgb::new(0.9, 0.6, 0.3), 0.5),
+        ct(Rgb::ZERO, Rgb::ONE, 1.0),
+    ]
+}
+
+/// GGX plastic: smooth red, the default, rough white at a water-like η, a
+/// black base (coat only) at η = 2.5.
+fn plastic_cases() -> Vec<Case> {
+    let plastic = |rho: Rgb, eta: f32, alpha: f32| {
+        case(
+            format!("plastic ρ={rho} η={eta} α={alpha}"),
+            GgxPlastic::new(rho, eta, alpha).unwrap(),
+        )
+    };
+    vec![
+        case("plastic default", GgxPlastic::default()),
+        plastic(Rgb::new(0.8, 0.1, 0.1), 1.5, 0.05),
+        plastic(Rgb::ONE, 1.33, 0.6),
+        plastic(Rgb::ZERO, 2.5, 0.2),
+    ]
+}
+
+/// Lafortune: the default (one Phong lobe), an anisotropic lobe, a
+/// retro-reflective lobe and three lobes together (off-specular, mirror, retro).
+fn lafortune_cases() -> Vec<Case> {
+    let lobe = |c: [f32; 3], n: f32, rho: Rgb| LafortuneLobe::new(Vec3::from(c), n, rho).unwrap();
+    vec![
+        case("lafortune default", Lafortune::default()),
+        case(
+            "lafortune anisotropic C=(−1, −0.4, 1) n=40",
+            Lafortune::new(
+                Rgb::new(0.1, 0.3, 0.2),
+                &[lobe([-1.0, -0.4, 1.0], 40.0, Rgb::splat(4.0))],
+            )
+            .unwrap(),
+        ),
+        case(
+            "lafortune retro C=(0.9, 0.9, 1) n=8",
+            Lafortune::new(Rgb::ZERO, &[lobe([0.9, 0.9, 1.0], 8.0, Rgb::splat(1.5))]).unwrap(),
+        ),
+        case(
+            "lafortune three lobes",
+            Lafortune::new(
+                Rgb::splat(0.2),
+                &[
+                    lobe([0.0, 0.0, 1.0], 3.0, Rgb::new(0.2, 0.1, 0.05)),
+                    lobe([-1.0, -1.0, 1.0], 150.0, Rgb::splat(8.0)),
+                    lobe([0.7, 0.5, 0.8], 12.0, Rgb::splat(0.3)),
+                ],
+            )
+            .unwrap(),
+        ),
+    ]
+}
+
+/// Ashikhmin–Shirley: the default (isotropic), strongly anisotropic
+/// specular-only, broad mixed, moderately anisotropic coloured.
+fn ashikhmin_shirley_cases() -> Vec<Case> {
+    let a = |rs: Rgb, rd: Rgb, nu: f32, nv: f32| {
+        case(
+            format!("ashikhmin-shirley rs={rs} rd={rd} nu={nu} nv={nv}"),
+            AshikhminShirley::new(rs, rd, nu, nv).unwrap(),
+        )
+    };
+    vec![
+        case("ashikhmin-shirley default", AshikhminShirley::default()),
+        a(GOLD, Rgb::ZERO, 10.0, 1000.0),
+        a(Rgb::splat(0.5), Rgb::splat(0.5), 1.0, 1.0),
+        a(Rgb::splat(0.1), Rgb::new(0.2, 0.5, 0.7), 200.0, 20.0),
+    ]
+}
+
+/// The measured sources of the data folder as [`AnyBrdf`] variants: the four
+/// RGL files, a MERL file synthesised from an SGD fit (no MERL file is in the
+/// data folder), and two SGD and two ABC fits. Loaded and leaked once per test
+/// process. Empty, with a printed note, when the data folder is absent; a
+/// present but unreadable file fails the test.
+fn measured_cases() -> Vec<Case> {
+    static CASES: OnceLock<Vec<(String, AnyBrdf)>> = OnceLock::new();
+    CASES
+        .get_or_init(|| {
+            let dir = fits::data_dir();
+            if !dir.join("brdf/rgl").is_dir() || !dir.join("brdf/fits").is_dir() {
+                println!(
+                    "note: no BRDF data at {} (set RADCACHE_DATA): measured variants skipped",
+                    dir.display()
+                );
+                return Vec::new();
+            }
+            let mut cases = Vec::new();
+            for name in RGL_FILES {
+                let path = dir.join(format!("brdf/rgl/{name}.bsdf"));
+                let brdf = RglBrdf::load(&path).unwrap_or_else(|e| panic!("{e}"));
+                cases.push((format!("rgl {name}"), AnyBrdf::from(brdf.leak())));
+            }
+            for name in FIT_MATERIALS {
+                let sgd = fits::sgd(name).unwrap_or_else(|e| panic!("{e}"));
+                let abc = fits::abc(name).unwrap_or_else(|e| panic!("{e}"));
+                cases.push((format!("sgd {name}"), AnyBrdf::from(sgd)));
+                cases.push((format!("abc {name}"), AnyBrdf::from(abc)));
+            }
+            cases.push((
+                format!("merl synthesised from sgd {}", FIT_MATERIALS[0]),
+                AnyBrdf::from(synthesised_merl(FIT_MATERIALS[0]).leak()),
+            ));
+            cases
+        })
+        .iter()
+        .map(|(name, brdf)| case(name.clone(), *brdf))
+        .collect()
+}
+
+/// The RGL files of the data folder.
+const RGL_FILES: [&str; 4] = [
+    "paper_white_rgb",
+    "colodur_napoli_4f_rgb",
+    "cc_ibiza_sunset_rgb",
+    "satin_rosaline_rgb",
+];
+/// Fitted MERL materials: a glossy paint and a diffuse one.
+const FIT_MATERIALS: [&str; 2] = ["gold-metallic-paint", "white-diffuse-bball"];
+
+/// A MERL table of the SGD fit `name`, written to and read back from a
+/// temporary file (the reader's own path).
+fn synthesised_merl(name: &str) -> MerlBrdf {
+    let fit = fits::sgd(name).unwrap_or_else(|e| panic!("{e}"));
+    let dir = std::env::temp_dir().join(format!("radcache-brdf-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{name}.binary"));
+    MerlBrdf::write_tabulated(&path, |th, td, pd| {
+        let (wo, wi) = merl::directions_from_half_diff(th, 0.3, td, pd);
+        let f = fit.eval(wo, wi);
+        [f.x as f64, f.y as f64, f.z as f64]
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
+    let brdf = MerlBrdf::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    std::fs::remove_dir_all(&dir).ok();
+    brdf
+}
+
+/// The analytic models (every family above).
+fn analytic_cases() -> Vec<Case> {
     let mut cases = lambertian_cases();
     cases.extend(conductor_cases());
     cases.extend(gltf_cases());
     cases.extend(phong_cases());
     cases.extend(blinn_phong_cases());
     cases.extend(ward_cases());
+    cases.extend(cook_torrance_cases());
+    cases.extend(plastic_cases());
+    cases.extend(lafortune_cases());
+    cases.extend(ashikhmin_shirley_cases());
+    cases
+}
+
+fn all_cases() -> Vec<Case> {
+    let mut cases = analytic_cases();
+    cases.extend(measured_cases());
     cases
 }
 
@@ -342,7 +511,11 @@ fn pdf_is_positive_wherever_eval_is_and_models_are_one_sided() {
 
 /// Number of chi-square tests in this file (for the Šidák correction).
 fn chi2_test_count() -> usize {
-    all_cases().len() * THETA_O_DEGREES.len()
+    let rgl = measured_cases()
+        .iter()
+        .filter(|c| matches!(c.brdf, AnyBrdf::Rgl(_)))
+        .count();
+    (all_cases().len() - rgl) * THETA_O_DEGREES.len() + rgl * RGL_CHI2_THETA_O_DEGREES.len()
 }
 
 /// Chi-square test of `brdf.sample` against `brdf.pdf` at `wo`.
@@ -429,6 +602,77 @@ fn chi2_blinn_phong() {
 #[test]
 fn chi2_ward() {
     check_chi2(&ward_cases(), 6_000);
+}
+
+#[test]
+fn chi2_cook_torrance() {
+    check_chi2(&cook_torrance_cases(), 7_000);
+}
+
+#[test]
+fn chi2_plastic() {
+    check_chi2(&plastic_cases(), 8_000);
+}
+
+#[test]
+fn chi2_lafortune() {
+    check_chi2(&lafortune_cases(), 9_000);
+}
+
+#[test]
+fn chi2_ashikhmin_shirley() {
+    check_chi2(&ashikhmin_shirley_cases(), 10_000);
+}
+
+/// Outgoing angles of the RGL chi-square tests (two per file: the pdf
+/// quadrature of the tabulated warps is the cost).
+const RGL_CHI2_THETA_O_DEGREES: [f32; 2] = [30.0, 60.0];
+
+/// The measured variants: MERL and the fits (cosine sampling) through the
+/// common battery; RGL on the coarser grid of `tests/brdf_measured.rs`
+/// (16 × 32 cells, 2·10⁵ draws): its pdf is a product of piecewise-bilinear
+/// warps, which the adaptive quadrature resolves slowly.
+#[test]
+fn chi2_measured() {
+    let cases = measured_cases();
+    let (rgl, others): (Vec<Case>, Vec<Case>) = cases
+        .into_iter()
+        .partition(|c| matches!(c.brdf, AnyBrdf::Rgl(_)));
+    check_chi2(&others, 11_000);
+    let significance = sidak(FAMILY_SIGNIFICANCE, chi2_test_count());
+    let mut failures = Vec::new();
+    for (k, case) in rgl.iter().enumerate() {
+        for (t, &theta) in RGL_CHI2_THETA_O_DEGREES.iter().enumerate() {
+            let wo = wo_at(theta);
+            let test = Chi2Test {
+                grid: HemisphereGrid {
+                    theta_bins: 16,
+                    phi_bins: 32,
+                },
+                samples: 200_000,
+                seed: 12_000 + 16 * k as u64 + t as u64,
+            };
+            let brdf = case.brdf;
+            let outcome = test.run(
+                |rng| {
+                    let u_lobe = rng.next_f32();
+                    brdf.sample(wo, u_lobe, rng.next_vec2()).map(|s| s.wi)
+                },
+                |wi| brdf.pdf(wo, wi) as f64,
+            );
+            let label = format!("{} θo={theta}°: {}", case.name, outcome.summary());
+            println!("{label}");
+            if !outcome.accepts(significance) {
+                failures.push(format!("rejected at p < {significance:.2e}: {label}"));
+            }
+            // The tabulated warps are normalised up to their interpolation
+            // (`tests/brdf_measured.rs` allows 2 % for its midpoint rule).
+            if outcome.pdf_integral > 1.0 + 1e-3 {
+                failures.push(format!("pdf integrates to more than 1: {label}"));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 /// The harness has power: it rejects a pdf 10 % too large, a sampler whose α
@@ -648,18 +892,38 @@ fn reciprocity() {
     // which Schlick's (1 − x)⁵ turns into ≤ 5·2⁻²⁴ absolute, ≤ 1.5e-5 relative
     // to F ≥ F0 = 0.04: 1e-4 relative leaves a margin. The absolute 1e-7 covers
     // channels where F = w itself is ~0 (never reached by these cases).
+    //
+    // RGL tables are not reciprocal (module doc of `measured::rgl`): skipped.
+    // MERL's nearest-bin lookup is reciprocal except where the f32 rounding of
+    // the swapped pair lands in the neighbouring bin (bins are ~1°, rounding
+    // ~1e-7 rad): a mismatching fraction ≤ 1e-3 is allowed there.
     let mut failures = Vec::new();
     for (k, case) in all_cases().iter().enumerate() {
+        if matches!(case.brdf, AnyBrdf::Rgl(_)) {
+            continue;
+        }
+        let allowed = if matches!(case.brdf, AnyBrdf::Merl(_)) {
+            100
+        } else {
+            0
+        };
         let mut rng = Pcg32::new(200 + k as u64, 3);
+        let mut mismatches = 0;
         for _ in 0..100_000 {
             let (wo, wi) = (random_direction(&mut rng), random_direction(&mut rng));
             let (a, b) = (case.brdf.eval(wo, wi), case.brdf.eval(wi, wo));
-            if !close(a, b, 1e-4, 1e-7) && failures.len() < 20 {
-                failures.push(format!(
-                    "{}: f(wo, wi) = {a}, f(wi, wo) = {b} at wo {wo} wi {wi}",
-                    case.name
-                ));
+            if !close(a, b, 1e-4, 1e-7) {
+                mismatches += 1;
+                if mismatches > allowed && failures.len() < 20 {
+                    failures.push(format!(
+                        "{}: f(wo, wi) = {a}, f(wi, wo) = {b} at wo {wo} wi {wi}",
+                        case.name
+                    ));
+                }
             }
+        }
+        if mismatches > 0 {
+            println!("{}: {mismatches} non-reciprocal pairs of 100000", case.name);
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
@@ -1058,6 +1322,511 @@ fn white_furnace_ward() {
         println!("ward white α=0.01 θo={theta}°: albedo {rho:.6} ± {quadrature_error:.1e}");
         if (rho - 1.0).abs() > 4e-4 + quadrature_error + 1e-6 {
             failures.push(format!("ward α=0.01 θo={theta}°: albedo {rho}, limit 1"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+// ---------------------------------------------------------------------------
+// 7. The issue-4 models: white furnace, closed forms, limits
+// ---------------------------------------------------------------------------
+
+/// Quadrature albedo, its sampled estimate and the printed line, for furnace tests.
+struct Furnace {
+    rho: f64,
+    tolerance: f64,
+    mean: f64,
+    std_error: f64,
+}
+
+fn furnace(case: &Case, wo: Vec3, seed: u64, theta: f32) -> Furnace {
+    let (rho, quadrature_error) = albedo(&case.brdf, wo);
+    // The quadrature error estimate plus f32 evaluation (1e-6).
+    let tolerance = quadrature_error + 1e-6;
+    let (mean, std_error) = sampled_albedo(&case.brdf, wo, seed);
+    println!(
+        "{} θo={theta}°: albedo {rho:.6} ± {tolerance:.1e}, sampled {mean:.6} ± {std_error:.1e}",
+        case.name
+    );
+    Furnace {
+        rho,
+        tolerance,
+        mean,
+        std_error,
+    }
+}
+
+impl Furnace {
+    /// 5 standard errors (a false alarm ≈ 6e-7 per check) plus the quadrature error.
+    fn sampling_agrees(&self) -> bool {
+        (self.mean - self.rho).abs() <= 5.0 * self.std_error + self.tolerance
+    }
+}
+
+/// ∫₀^{π/2} g(θ) dθ by composite 5-point Gauss–Legendre on `n` panels (f64).
+fn integrate_theta(n: usize, g: impl Fn(f64) -> f64) -> f64 {
+    const X: [f64; 5] = [
+        -0.906_179_845_938_664,
+        -0.538_469_310_105_683,
+        0.0,
+        0.538_469_310_105_683,
+        0.906_179_845_938_664,
+    ];
+    const W: [f64; 5] = [
+        0.236_926_885_056_189,
+        0.478_628_670_499_366,
+        128.0 / 225.0,
+        0.478_628_670_499_366,
+        0.236_926_885_056_189,
+    ];
+    let step = std::f64::consts::FRAC_PI_2 / n as f64;
+    (0..n)
+        .map(|k| {
+            let mid = (k as f64 + 0.5) * step;
+            X.iter()
+                .zip(W)
+                .map(|(x, w)| w * 0.5 * step * g(mid + 0.5 * step * x))
+                .sum::<f64>()
+        })
+        .sum()
+}
+
+/// Cook–Torrance white (kd = 0, f0 = 1): albedo ≤ 1 and sampled = quadrature.
+/// Closed form at θo = 0 by an independent f64 quadrature: with wo = n,
+/// θh = θi/2, G1(wo) = 1 and F = 1, ρ = 2π ∫ D(θi/2) G1(θi)/4 · sin θi dθi with
+/// D(θ) = e^{−tan²θ/α²}/(π α² cos⁴θ) and Walter's rational G1 of
+/// a = 1/(α tan θi) (1-D, 2000 Gauss panels: ≪ 1e-9). Linearity: adding
+/// kd adds exactly kd to the albedo.
+#[test]
+fn white_furnace_cook_torrance() {
+    let mut failures = Vec::new();
+    for (k, alpha) in [0.05f32, 0.2, 0.5, 1.0].into_iter().enumerate() {
+        let white = case(
+            format!("cook-torrance white f0=1 α={alpha}"),
+            CookTorrance::new(Rgb::ZERO, Rgb::ONE, alpha).unwrap(),
+        );
+        let mixed = case(
+            format!("cook-torrance kd=0.5 f0=0.04 α={alpha}"),
+            CookTorrance::new(Rgb::splat(0.5), Rgb::splat(0.04), alpha).unwrap(),
+        );
+        let specular = case(
+            format!("cook-torrance kd=0 f0=0.04 α={alpha}"),
+            CookTorrance::new(Rgb::ZERO, Rgb::splat(0.04), alpha).unwrap(),
+        );
+        for &theta in &THETA_O_DEGREES {
+            let wo = wo_at(theta);
+            let w = furnace(&white, wo, 1_300 + 16 * k as u64, theta);
+            if w.rho > 1.0 + w.tolerance || !w.sampling_agrees() {
+                failures.push(format!("{} θo={theta}°: {}", white.name, w.rho));
+            }
+            let m = furnace(&mixed, wo, 1_301 + 16 * k as u64, theta);
+            let s = furnace(&specular, wo, 1_302 + 16 * k as u64, theta);
+            if (m.rho - s.rho - 0.5).abs() > m.tolerance + s.tolerance || !m.sampling_agrees() {
+                failures.push(format!(
+                    "{} θo={theta}°: albedo {} ≠ 0.5 + {}",
+                    mixed.name, m.rho, s.rho
+                ));
+            }
+            if theta == 0.0 {
+                let a = alpha as f64;
+                let expected = integrate_theta(2000, |ti| {
+                    let th = 0.5 * ti;
+                    let d = (-(th.tan() / a).powi(2)).exp()
+                        / (std::f64::consts::PI * a * a * th.cos().powi(4));
+                    let b = 1.0 / (a * ti.tan());
+                    let g1 = if b < 1.6 {
+                        (3.535 * b + 2.181 * b * b) / (1.0 + 2.276 * b + 2.577 * b * b)
+                    } else {
+                        1.0
+                    };
+                    2.0 * std::f64::consts::PI * d * g1 / 4.0 * ti.sin()
+                });
+                println!("  independent f64 normal-incidence albedo {expected:.6}");
+                // f32 evaluation of D and G (≲ 1e-6 relative) and wo_at(0) = n exactly.
+                if (w.rho - expected).abs() > w.tolerance + 1e-6 * expected {
+                    failures.push(format!(
+                        "{} θo=0°: albedo {}, f64 quadrature {expected}",
+                        white.name, w.rho
+                    ));
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Beckmann D is normalised (∫ D cos θh dωh = 1; the same 1-D f64 rule, with
+/// f32 D: 1e-5), and sampling the half vector reproduces it (the chi-square
+/// tests cover the reflected pdf).
+#[test]
+fn beckmann_is_normalised() {
+    use radcache::brdf::cook_torrance::BeckmannDistribution;
+    for alpha in [0.01f32, 0.05, 0.2, 0.5, 1.0] {
+        let b = BeckmannDistribution::new(alpha);
+        let integral = integrate_theta(4000, |t| {
+            let h = Vec3::new(t.sin() as f32, 0.0, t.cos() as f32);
+            2.0 * std::f64::consts::PI * b.d(h) as f64 * t.cos() * t.sin()
+        });
+        assert!(
+            (integral - 1.0).abs() < 1e-5,
+            "α {alpha}: ∫ D cos = {integral}"
+        );
+    }
+}
+
+/// GGX plastic: white base (ρ = 1) reflects E(μo) + (1 − E_table(μo)), i.e.
+/// between 1 − 2·margin and 1 (module doc; ≤ 1 is the energy claim); the coat
+/// alone (ρ = 0) reflects E(μo), and the table must satisfy
+/// 0 ≤ E_table − E ≤ 2·margin (the claim the margin is chosen for: the
+/// table's midpoint quadrature and linear interpolation errors are below it).
+/// Grazing θo = 80° at α = 0.01 is where the interpolation is least accurate.
+#[test]
+fn white_furnace_plastic() {
+    use radcache::brdf::plastic::TABLE_MARGIN;
+    let margin = TABLE_MARGIN as f64;
+    let mut failures = Vec::new();
+    let mut k = 0;
+    for eta in [1.5f32, 2.5] {
+        for alpha in [0.01f32, 0.1, 0.3, 0.6, 1.0] {
+            let white = GgxPlastic::new(Rgb::ONE, eta, alpha).unwrap();
+            let coat = GgxPlastic::new(Rgb::ZERO, eta, alpha).unwrap();
+            let white_case = case(format!("plastic white η={eta} α={alpha}"), white);
+            let coat_case = case(format!("plastic coat only η={eta} α={alpha}"), coat);
+            for &theta in &THETA_O_DEGREES {
+                k += 1;
+                let wo = wo_at(theta);
+                let w = furnace(&white_case, wo, 1_500 + k, theta);
+                if w.rho > 1.0 + w.tolerance || w.rho < 1.0 - 2.0 * margin - w.tolerance {
+                    failures.push(format!(
+                        "{} θo={theta}°: albedo {} outside [1 − 2·{margin}, 1]",
+                        white_case.name, w.rho
+                    ));
+                }
+                let c = furnace(&coat_case, wo, 1_700 + k, theta);
+                let table = coat.coat_albedo(wo.z) as f64 - margin;
+                println!("  table E − margin = {table:.6}");
+                if (c.rho - table).abs() > margin + c.tolerance {
+                    failures.push(format!(
+                        "{} θo={theta}°: coat albedo {}, table {table}",
+                        coat_case.name, c.rho
+                    ));
+                }
+                if !w.sampling_agrees() || !c.sampling_agrees() {
+                    failures.push(format!(
+                        "{} θo={theta}°: sampling disagrees",
+                        white_case.name
+                    ));
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Lafortune: one lobe Cx = Cy = −1, Cz = 1 with ρ = ks (e + 2)/(2π) is the
+/// modified Phong lobe of `phong.rs`: the same f and pdf (different f32
+/// summation order of r·wi, raised to e: ≤ e·2 ulp/(r·wi) relative, 1e-4 plus
+/// 1e-6 of the peak absolute), and the same sampled directions (the same
+/// frame and warp; r/|r| rounding: 1e-5).
+#[test]
+fn lafortune_single_lobe_is_modified_phong() {
+    let mut rng = Pcg32::new(1_900, 1);
+    let mut failures = Vec::new();
+    for (kd, ks, e) in [
+        (Rgb::splat(0.5), Rgb::splat(0.2), 30.0f32),
+        (Rgb::ZERO, Rgb::new(0.9, 0.7, 0.3), 200.0),
+        (Rgb::new(0.1, 0.5, 0.2), Rgb::splat(0.5), 1.0),
+    ] {
+        let phong = AnyBrdf::from(ModifiedPhong::new(kd, ks, e));
+        let lobe = LafortuneLobe::phong(ks, e).unwrap();
+        let lafortune = AnyBrdf::from(Lafortune::new(kd, &[lobe]).unwrap());
+        let peak = (kd + ks * ((e + 2.0) / (2.0 * std::f32::consts::PI))).max_element();
+        for _ in 0..50_000 {
+            let (wo, wi) = (random_direction(&mut rng), random_direction(&mut rng));
+            let (fa, pa) = phong.eval_pdf(wo, wi);
+            let (fb, pb) = lafortune.eval_pdf(wo, wi);
+            let ok_f = close(fb, fa, 1e-4, 1e-6 * peak);
+            let ok_p = (pb - pa).abs() <= 1e-4 * pa + 1e-6 * peak;
+            let (u_lobe, u) = (rng.next_f32(), rng.next_vec2());
+            let (sa, sb) = (phong.sample(wo, u_lobe, u), lafortune.sample(wo, u_lobe, u));
+            let ok_s = match (sa, sb) {
+                (Some(a), Some(b)) => (a.wi - b.wi).abs().max_element() < 1e-5,
+                (None, None) => true,
+                _ => false,
+            };
+            if !(ok_f && ok_p && ok_s) && failures.len() < 20 {
+                failures.push(format!(
+                    "kd {kd} ks {ks} e {e} wo {wo} wi {wi}: f {fa} vs {fb}, pdf {pa} vs {pb}, samples {:?} vs {:?}",
+                    sa.map(|s| s.wi),
+                    sb.map(|s| s.wi)
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Lafortune at the edge of the accepted range (kd + Σ ρ 2π/(n + 2) = 1):
+/// albedo ≤ 1 at every θo (module doc), and = 1 at θo = 0 for a lobe about the
+/// normal (Cx = Cy = anything, Cz = 1 gives r = n there; ∫ cos^{n+1} = 2π/(n+2)).
+#[test]
+fn white_furnace_lafortune() {
+    let lobe = |c: [f32; 3], n: f32, share: f32| {
+        LafortuneLobe::new(
+            Vec3::from(c),
+            n,
+            Rgb::splat(share * (n + 2.0) / (2.0 * std::f32::consts::PI)),
+        )
+        .unwrap()
+    };
+    let cases = [
+        case(
+            "lafortune white mirror n=10",
+            Lafortune::new(Rgb::ZERO, &[lobe([-1.0, -1.0, 1.0], 10.0, 1.0)]).unwrap(),
+        ),
+        case(
+            "lafortune white anisotropic C=(−1, −0.3, 1) n=20",
+            Lafortune::new(Rgb::ZERO, &[lobe([-1.0, -0.3, 1.0], 20.0, 1.0)]).unwrap(),
+        ),
+        case(
+            "lafortune white retro C=(1, 1, 1) n=5",
+            Lafortune::new(Rgb::ZERO, &[lobe([1.0, 1.0, 1.0], 5.0, 1.0)]).unwrap(),
+        ),
+        case(
+            "lafortune white kd=0.4 + three lobes",
+            Lafortune::new(
+                Rgb::splat(0.4),
+                &[
+                    lobe([0.0, 0.0, 1.0], 2.0, 0.2),
+                    lobe([-1.0, -1.0, 1.0], 100.0, 0.3),
+                    lobe([0.8, 0.8, 1.0], 8.0, 0.1),
+                ],
+            )
+            .unwrap(),
+        ),
+    ];
+    let mut failures = Vec::new();
+    for (k, case) in cases.iter().enumerate() {
+        for &theta in &THETA_O_DEGREES {
+            let w = furnace(case, wo_at(theta), 2_000 + 16 * k as u64, theta);
+            if w.rho > 1.0 + w.tolerance || !w.sampling_agrees() {
+                failures.push(format!("{} θo={theta}°: albedo {}", case.name, w.rho));
+            }
+            if theta == 0.0 && (w.rho - 1.0).abs() > w.tolerance {
+                failures.push(format!(
+                    "{} θo=0°: albedo {}, closed form 1",
+                    case.name, w.rho
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Ashikhmin–Shirley: the diffuse term alone (Rs = 0) has the closed-form
+/// albedo Rd (1 − (1 − cos θo/2)⁵) (module doc); the specular term alone
+/// (Rs = 1, Rd = 0) is compared with an independent f64 transcription of the
+/// paper's eq. 4 integrated by the same rule (f32 vs f64 evaluation of the
+/// power: exponent × ulp, ≲ 2e-5 relative at n = 1000) and must be ≤ 1 at the
+/// tested exponents (measured ≤ 0.996; the paper proves no bound). Mixed
+/// (Rs = 0.04, Rd = 1): ≤ 1.
+#[test]
+fn white_furnace_ashikhmin_shirley() {
+    let mut failures = Vec::new();
+    // Rs = 0 still has the Schlick term (1 − h·k)⁵: the diffuse albedo is the
+    // difference of Rd = 1 and Rd = 0 (the model is linear in Rd).
+    let with_diffuse = case(
+        "ashikhmin-shirley Rd=1 Rs=0",
+        AshikhminShirley::new(Rgb::ZERO, Rgb::ONE, 50.0, 50.0).unwrap(),
+    );
+    let without = case(
+        "ashikhmin-shirley Rd=0 Rs=0",
+        AshikhminShirley::new(Rgb::ZERO, Rgb::ZERO, 50.0, 50.0).unwrap(),
+    );
+    for &theta in &THETA_O_DEGREES {
+        let wo = wo_at(theta);
+        let w = furnace(&with_diffuse, wo, 2_100, theta);
+        let s = furnace(&without, wo, 2_101, theta);
+        let expected = 1.0 - (1.0 - 0.5 * wo.z as f64).powi(5);
+        let diffuse = w.rho - s.rho;
+        if (diffuse - expected).abs() > w.tolerance + s.tolerance || !w.sampling_agrees() {
+            failures.push(format!(
+                "{} θo={theta}°: diffuse albedo {diffuse}, closed form {expected}",
+                with_diffuse.name
+            ));
+        }
+    }
+    let mut k = 0;
+    for (nu, nv) in [
+        (1.0f32, 1.0f32),
+        (10.0, 10.0),
+        (100.0, 100.0),
+        (1000.0, 1000.0),
+        (10.0, 1000.0),
+    ] {
+        let specular = AshikhminShirley::new(Rgb::ONE, Rgb::ZERO, nu, nv).unwrap();
+        let specular_case = case(format!("ashikhmin-shirley Rs=1 nu={nu} nv={nv}"), specular);
+        let mixed = case(
+            format!("ashikhmin-shirley Rs=0.04 Rd=1 nu={nu} nv={nv}"),
+            AshikhminShirley::new(Rgb::splat(0.04), Rgb::ONE, nu, nv).unwrap(),
+        );
+        for &theta in &THETA_O_DEGREES {
+            k += 1;
+            let wo = wo_at(theta);
+            let s = furnace(&specular_case, wo, 2_200 + k, theta);
+            let (nu64, nv64) = (nu as f64, nv as f64);
+            let o = wo.as_dvec3();
+            let reference = HemisphereGrid {
+                theta_bins: 32,
+                phi_bins: 64,
+            }
+            .integrate_total(
+                |wi: Vec3| {
+                    let i = wi.as_dvec3();
+                    let h = (o + i).normalize();
+                    let hk = h.dot(i);
+                    let e = (nu64 * h.x * h.x + nv64 * h.y * h.y) / (1.0 - h.z * h.z).max(1e-300);
+                    let f = ((nu64 + 1.0) * (nv64 + 1.0)).sqrt() / (8.0 * std::f64::consts::PI)
+                        * h.z.powf(e)
+                        / (hk * o.z.max(i.z));
+                    f * i.z
+                },
+                1e-10,
+            );
+            println!("  independent f64 specular albedo {reference:.6}");
+            if (s.rho - reference).abs() > 2e-5 * reference + s.tolerance
+                || s.rho > 1.0 + s.tolerance
+                || !s.sampling_agrees()
+            {
+                failures.push(format!(
+                    "{} θo={theta}°: albedo {}, f64 model {reference}",
+                    specular_case.name, s.rho
+                ));
+            }
+            let m = furnace(&mixed, wo, 2_400 + k, theta);
+            if m.rho > 1.0 + m.tolerance || !m.sampling_agrees() {
+                failures.push(format!("{} θo={theta}°: albedo {}", mixed.name, m.rho));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Rotation about the normal: nu = nv (and every isotropic model) is
+/// invariant; nu ≠ nv is not, and a 90° turn swaps nu and nv exactly
+/// (f32 rotation of the inputs: 1e-4 relative, 1e-6 of the peak absolute).
+/// `AnyBrdf::is_isotropic` agrees.
+#[test]
+fn ashikhmin_shirley_isotropy_and_rotation() {
+    let rotate = |v: Vec3, a: f32| {
+        let (s, c) = a.sin_cos();
+        Vec3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
+    };
+    let iso =
+        AnyBrdf::from(AshikhminShirley::new(Rgb::splat(0.3), Rgb::splat(0.5), 80.0, 80.0).unwrap());
+    let aniso = AnyBrdf::from(
+        AshikhminShirley::new(Rgb::splat(0.3), Rgb::splat(0.5), 10.0, 300.0).unwrap(),
+    );
+    let swapped = AnyBrdf::from(
+        AshikhminShirley::new(Rgb::splat(0.3), Rgb::splat(0.5), 300.0, 10.0).unwrap(),
+    );
+    assert!(iso.is_isotropic() && !aniso.is_isotropic());
+    let mut rng = Pcg32::new(2_600, 1);
+    let mut anisotropic_seen = 0;
+    for _ in 0..50_000 {
+        let (wo, wi) = (random_direction(&mut rng), random_direction(&mut rng));
+        let a = std::f32::consts::TAU * rng.next_f32();
+        let (f, g) = (iso.eval(wo, wi), iso.eval(rotate(wo, a), rotate(wi, a)));
+        let peak = f.max_element().max(g.max_element());
+        assert!(
+            close(g, f, 1e-4, 1e-6 * peak),
+            "iso: {f} vs {g} at {wo} {wi} turned {a}"
+        );
+        let quarter = std::f32::consts::FRAC_PI_2;
+        let (f, g) = (
+            aniso.eval(wo, wi),
+            swapped.eval(rotate(wo, quarter), rotate(wi, quarter)),
+        );
+        let peak = f.max_element().max(g.max_element());
+        assert!(
+            close(g, f, 1e-4, 1e-6 * peak),
+            "swap: {f} vs {g} at {wo} {wi}"
+        );
+        let h = aniso.eval(rotate(wo, a), rotate(wi, a));
+        if !close(h, f, 1e-2, 0.0) {
+            anisotropic_seen += 1;
+        }
+    }
+    // A visibly anisotropic lobe changes under most rotations.
+    assert!(anisotropic_seen > 10_000, "{anisotropic_seen}");
+    for case in analytic_cases() {
+        let ward_aniso = matches!(case.brdf, AnyBrdf::Ward(w) if w.alpha().0 != w.alpha().1);
+        let as_aniso =
+            matches!(case.brdf, AnyBrdf::AshikhminShirley(b) if b.exponents().0 != b.exponents().1);
+        let lafortune_aniso = matches!(case.brdf, AnyBrdf::Lafortune(b) if !b.is_isotropic());
+        assert_eq!(
+            case.brdf.is_isotropic(),
+            !(ward_aniso || as_aniso || lafortune_aniso),
+            "{}",
+            case.name
+        );
+    }
+}
+
+/// The measured variants through `AnyBrdf`: albedo plausible (≤ 1 + 5 % at
+/// θo ≤ 60°; the data and fits exceed 1 at grazing, module doc of
+/// `measured::fits`) and the
+/// sampled estimate agreeing with the quadrature. The tables are not smooth
+/// (bilinear RGL warps, nearest-bin MERL), which the adaptive rule of
+/// [`albedo`] refines without end, so this uses the midpoint rule on a fixed
+/// 1° × 2° grid (as `tests/brdf_measured.rs`), whose error on the peaked
+/// lobes is ≲ 3 % (that file's estimate): tolerance 3 % + 6σ (6σ: cosine
+/// sampling of a peaked lobe has a heavy-tailed weight, so the standard
+/// error is itself noisy).
+#[test]
+fn white_furnace_measured() {
+    let cases = measured_cases();
+    if cases.is_empty() {
+        println!("note: measured variants skipped (no data folder)");
+        return;
+    }
+    let midpoint_albedo = |brdf: &AnyBrdf, wo: Vec3| {
+        let (nt, np) = (90, 180);
+        let (dt, dp) = (
+            std::f64::consts::FRAC_PI_2 / nt as f64,
+            2.0 * std::f64::consts::PI / np as f64,
+        );
+        let mut sum = 0.0;
+        for i in 0..nt {
+            let t = (i as f64 + 0.5) * dt;
+            for j in 0..np {
+                let wi = common::chi2::direction(t, (j as f64 + 0.5) * dp);
+                sum += brdf.eval(wo, wi).max_element() as f64 * t.cos() * t.sin() * dt * dp;
+            }
+        }
+        sum
+    };
+    let mut failures = Vec::new();
+    for (k, case) in cases.iter().enumerate() {
+        for &theta in &THETA_O_DEGREES {
+            let wo = wo_at(theta);
+            let rho = midpoint_albedo(&case.brdf, wo);
+            let (mean, std_error) = sampled_albedo(&case.brdf, wo, 2_800 + 16 * k as u64);
+            println!(
+                "{} θo={theta}°: albedo (midpoint) {rho:.4}, sampled {mean:.4} ± {std_error:.1e}",
+                case.name
+            );
+            // Grazing excess is in the data itself (satin_rosaline reaches 1.19 in
+            // its largest channel at θo = 80°; the fits' caveat): θo ≤ 60° only.
+            if rho > 1.05 && theta <= 60.0 {
+                failures.push(format!("{} θo={theta}°: albedo {rho}", case.name));
+            }
+            if (mean - rho).abs() > 6.0 * std_error + 0.03 * rho {
+                failures.push(format!(
+                    "{} θo={theta}°: sampled {mean} ± {std_error} vs quadrature {rho}",
+                    case.name
+                ));
+            }
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));

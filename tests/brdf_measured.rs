@@ -653,3 +653,44 @@ fn merl_malformed_files_give_errors_naming_the_file() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+// ---------------------------------------------------------------------------
+// AnyBrdf variants
+// ---------------------------------------------------------------------------
+
+/// The leaked tables and the fits as [`AnyBrdf`] variants evaluate, give
+/// densities and sample exactly as the types they hold (the same calls, so
+/// bit for bit); equality of the table variants is identity.
+#[test]
+fn measured_variants_match_their_types() {
+    use radcache::brdf::AnyBrdf;
+    let rgl: &'static RglBrdf = load_rgl("satin_rosaline_rgb").leak();
+    let sgd = sgd_table().get("gold-metallic-paint").unwrap();
+    let abc = abc_table().get("gold-metallic-paint").unwrap();
+    let variants = [AnyBrdf::from(rgl), AnyBrdf::from(sgd), AnyBrdf::from(abc)];
+    assert_eq!(variants[0], AnyBrdf::Rgl(rgl));
+    assert_ne!(
+        variants[0],
+        AnyBrdf::from(load_rgl("satin_rosaline_rgb").leak()),
+        "distinct loads are distinct tables"
+    );
+    let mut rng = Pcg32::new(21, 2);
+    for _ in 0..20_000 {
+        let wo = dir_deg(89.0 * rng.next_f32() as f64, 360.0 * rng.next_f32() as f64);
+        let wi = dir_deg(89.0 * rng.next_f32() as f64, 360.0 * rng.next_f32() as f64);
+        let (u_lobe, u) = (rng.next_f32(), rng.next_vec2());
+        let direct = [
+            (rgl.eval(wo, wi), rgl.pdf(wo, wi), rgl.sample(wo, u_lobe, u)),
+            (sgd.eval(wo, wi), sgd.pdf(wo, wi), sgd.sample(wo, u_lobe, u)),
+            (abc.eval(wo, wi), abc.pdf(wo, wi), abc.sample(wo, u_lobe, u)),
+        ];
+        for (v, (f, pdf, s)) in variants.iter().zip(direct) {
+            assert_eq!(v.eval(wo, wi), f);
+            assert_eq!(v.pdf(wo, wi), pdf);
+            assert_eq!(v.eval_pdf(wo, wi), (f, pdf));
+            let t = v.sample(wo, u_lobe, u);
+            assert_eq!(t.map(|t| (t.wi, t.f, t.pdf)), s.map(|s| (s.wi, s.f, s.pdf)));
+        }
+    }
+    assert!(variants.iter().all(AnyBrdf::is_isotropic));
+}

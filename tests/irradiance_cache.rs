@@ -36,39 +36,6 @@ fn cornell_box() -> Scene {
     radcache::scene::load(&path, &SceneOptions::default(), None).unwrap()
 }
 
-fn quad(y: f32, half: f32, up: bool) -> Vec<[Vec3; 3]> {
-    let (a, b, c, d) = (
-        Vec3::new(-half, y, -half),
-        Vec3::new(-half, y, half),
-        Vec3::new(half, y, half),
-        Vec3::new(half, y, -half),
-    );
-    if up {
-        vec![[a, b, c], [a, c, d]]
-    } else {
-        vec![[a, c, b], [a, d, c]]
-    }
-}
-
-/// A large ground at y = 0 under a floating double-sided square at y = 1 whose
-/// underside a point light at (0, 0.5, 0) lights: the ground's indirect
-/// irradiance is the square's reflected light, varying across its shadow edge.
-fn occluder_scene() -> Scene {
-    let mut desc = scenes::description(scenes::camera_at(Vec3::new(0.0, 0.5, 4.0), 40.0));
-    desc.materials.push(scenes::lambert(Vec3::splat(0.5)));
-    desc.materials.push(Material {
-        double_sided: true,
-        ..scenes::lambert(Vec3::new(0.8, 0.6, 0.4))
-    });
-    scenes::push_flat(&mut desc.mesh, &quad(0.0, 10.0, true), 0);
-    scenes::push_flat(&mut desc.mesh, &quad(1.0, 0.5, true), 1);
-    desc.lights.push(PunctualLight::Point {
-        position: Vec3::new(0.0, 0.5, 0.0),
-        intensity: Rgb::splat(4.0),
-    });
-    Scene::from_description(Path::new("occluder"), desc, None)
-}
-
 /// One-bounce gather (max depth 3: camera, gather ray, NEE at its hit) at p
 /// with normal n; M×N strata, keyed by `key`.
 fn gather_at(scene: &Scene, p: Vec3, n: Vec3, m: u32, key: u32) -> Gather {
@@ -110,7 +77,7 @@ fn gather_deep(scene: &Scene, p: Vec3, n: Vec3, m: u32, key: u32, max_depth: u32
 /// truncation; measured agreement is reported on failure.
 #[test]
 fn gradients_match_finite_differences() {
-    let scene = occluder_scene();
+    let scene = scenes::occluder_scene();
     let (m, keys) = (48u32, [1u32, 2, 3, 4]);
     let mean = |f: &dyn Fn(u32) -> Rgb| keys.iter().map(|&k| f(k)).sum::<Rgb>() / keys.len() as f32;
     for p in [Vec3::new(0.7, 0.0, 0.2), Vec3::new(0.3, 0.0, -0.6)] {
@@ -239,7 +206,7 @@ fn closed_sphere_furnace_matches_geometric_series() {
     for quality in [0.5f32, 1.0, 2.0] {
         let (out, report) =
             render_with_report(&scene, &camera, &ic_settings(24, 32, quality), false);
-        let report = report.unwrap();
+        let report = report.and_then(|r| r.into_irradiance()).unwrap();
         let mean = out.image.mean_luminance() as f32;
         let m = compare(&out.image, &exact).unwrap();
         eprintln!(
@@ -272,7 +239,14 @@ fn same_seed_same_exr_for_any_thread_count() {
         let path = dir.join(format!("ic-{threads}.exr"));
         radcache::image_io::write_exr(&path, &out.image).unwrap();
         files.push(std::fs::read(&path).unwrap());
-        outputs.push((out.counters, report.unwrap().cache.records));
+        outputs.push((
+            out.counters,
+            report
+                .and_then(|r| r.into_irradiance())
+                .unwrap()
+                .cache
+                .records,
+        ));
     }
     std::fs::remove_dir_all(&dir).ok();
     assert_eq!(
@@ -292,7 +266,7 @@ fn wall_scene() -> Scene {
         double_sided: true,
         ..scenes::lambert(Vec3::splat(0.8))
     });
-    scenes::push_flat(&mut desc.mesh, &quad(0.0, 10.0, true), 0);
+    scenes::push_flat(&mut desc.mesh, &scenes::quad(0.0, 10.0, true), 0);
     let (a, b, c, d) = (
         Vec3::new(0.0, 0.0, -2.0),
         Vec3::new(0.0, 0.0, 2.0),

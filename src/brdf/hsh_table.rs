@@ -9,9 +9,9 @@
 //!
 //! # Layout
 //! - **Isotropic** BRDFs (f invariant under a common rotation of wo, wi about
-//!   z, checked numerically): `f_i(θo)` at φo = 0 on `THETA_BINS` cell-centred
-//!   nodes θo_k = (k + ½)·(π/2)/K, linearly interpolated (clamped at the
-//!   ends). A query at azimuth φo rotates the table's vector about z by +φo
+//!   z, checked numerically): `f_i(θo)` at φo = 0 on `THETA_BINS` nodes
+//!   θo_k = k·(π/2)/K, k = 0..K−1 (0° to 88.6°), linearly interpolated and
+//!   held constant beyond the last node. A query at azimuth φo rotates the table's vector about z by +φo
 //!   (exact): ⟨Rz(−φo)λ, f⟩ = ⟨λ, Rz(φo) f⟩ because z-rotations are
 //!   orthogonal on the hemisphere.
 //! - **Anisotropic** BRDFs: `f_i(θo, φo)` on K × `PHI_BINS` nodes (φo
@@ -26,10 +26,14 @@
 //! for them (f cos H_i is a polynomial of degree ≤ 10 in μ times cos mφ).
 //!
 //! # Band selection
-//! The relative L2 truncation error of f·cos at n bands, over wi and wo
-//! (wo weighted by solid angle), follows from Parseval on the hemisphere:
-//! `e_n² = ∫ (‖g_wo‖² − Σ_{i<n²} f_i(wo)²) dωo / ∫ ‖g_wo‖² dωo` with
-//! `g_wo(wi) = f_r cos θi`. [`BandReport::chosen`] is the smallest n ≤ 10
+//! The relative L2 truncation error of f·cos at n bands, over wi and wo,
+//! follows from Parseval on the hemisphere:
+//! `e_n² = ∫ (‖g_wo‖² − Σ_{i<n²} f_i(wo)²) cos θo dωo / ∫ ‖g_wo‖² cos θo dωo` with
+//! `g_wo(wi) = f_r cos θi`. The viewing directions are weighted by projected
+//! solid angle cos θo dωo: the density with which the pixels of a view see a
+//! surface element is ∝ its projected area cos θo, so grazing views, where
+//! every lobe narrows (the forward peak's width ∝ α cos θo), count as rarely
+//! as they are seen. [`BandReport::chosen`] is the smallest n ≤ 10
 //! with `e_n ≤ tolerance` (default 5 %), or `None`: "not cacheable" (the
 //! radiance cache path-traces such surfaces).
 //!
@@ -55,7 +59,7 @@ use crate::hsh::rotation::rotate_z;
 use crate::hsh::{RgbCoefficients, MAX_BANDS, MAX_COEFFICIENTS};
 
 /// Version of the `.hsh` file layout; bump on any change of layout or math.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 3;
 /// θo nodes of a table (ARCHITECTURE.md asks ≥ 32).
 pub const THETA_BINS: usize = 64;
 /// φo nodes of an anisotropic table.
@@ -247,7 +251,7 @@ fn is_lambertian(brdf: &AnyBrdf) -> bool {
 }
 
 fn theta_node(k: usize, bins: usize) -> f64 {
-    (k as f64 + 0.5) * 0.5 * PI / bins as f64
+    k as f64 * 0.5 * PI / bins as f64
 }
 
 fn phi_node(k: usize, bins: usize) -> f64 {
@@ -290,8 +294,9 @@ fn truncation_errors(
     let mut residual = [0.0f64; MAX_BANDS];
     let mut total = 0.0f64;
     for (node, (c, norm2)) in nodes.iter().enumerate() {
-        // Solid-angle weight of the θo cell (midpoint rule in θo).
-        let w = theta_node(node / phi_bins, theta_bins).sin();
+        // Projected-solid-angle weight cos θo sin θo of the θo cell (midpoint).
+        let t = theta_node(node / phi_bins, theta_bins) + 0.25 * PI / theta_bins as f64;
+        let w = t.sin() * t.cos();
         for ch in 0..3 {
             total += w * norm2[ch];
             let mut captured = 0.0;
@@ -309,6 +314,29 @@ fn truncation_errors(
         return [0.0; MAX_BANDS];
     }
     residual.map(|r| (r / total).sqrt())
+}
+
+/// Relative L2 truncation errors of f·cos at one outgoing direction `wo`,
+/// for 1..=10 bands, per channel (default quadrature; for tests and reports).
+pub fn truncation_errors_at(brdf: &AnyBrdf, wo: Vec3) -> [[f64; MAX_BANDS]; 3] {
+    let rule = Rule::new(QUADRATURE_DEFAULT);
+    let (c, norm2) = project_at(brdf, wo, &rule);
+    let mut out = [[0.0; MAX_BANDS]; 3];
+    for ((o, coefficients), &total) in out.iter_mut().zip(&c).zip(&norm2) {
+        let mut captured = 0.0;
+        for (n, e) in o.iter_mut().enumerate() {
+            captured += coefficients[n * n..(n + 1) * (n + 1)]
+                .iter()
+                .map(|v| v * v)
+                .sum::<f64>();
+            *e = if total > 0.0 {
+                ((total - captured).max(0.0) / total).sqrt()
+            } else {
+                0.0
+            };
+        }
+    }
+    out
 }
 
 /// Truncation errors and the band choice for `brdf` at `tolerance`.
@@ -358,6 +386,23 @@ impl HshBrdfTable {
         self.bands
     }
 
+    /// The same table with its leading `bands` bands (HSH is hierarchical:
+    /// truncating the coefficients is the lower-band projection).
+    pub fn truncated(&self, bands: usize) -> HshBrdfTable {
+        let bands = bands.clamp(1, self.bands);
+        let (n2_old, n2) = (self.bands * self.bands, bands * bands);
+        let data = self
+            .data
+            .chunks_exact(n2_old)
+            .flat_map(|c| c[..n2].iter().copied())
+            .collect();
+        HshBrdfTable {
+            bands,
+            data,
+            ..self.clone()
+        }
+    }
+
     pub fn is_isotropic(&self) -> bool {
         self.phi_bins == 1
     }
@@ -379,7 +424,7 @@ impl HshBrdfTable {
         debug_assert!(N2 <= self.bands * self.bands);
         let n2 = self.bands * self.bands;
         let theta = wo.z.clamp(-1.0, 1.0).acos();
-        let x = (theta / (0.5 * std::f32::consts::PI)) * self.theta_bins as f32 - 0.5;
+        let x = (theta / (0.5 * std::f32::consts::PI)) * self.theta_bins as f32;
         let x = x.clamp(0.0, (self.theta_bins - 1) as f32);
         let k0 = (x as usize).min(self.theta_bins - 1);
         let k1 = (k0 + 1).min(self.theta_bins - 1);

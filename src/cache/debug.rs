@@ -6,7 +6,15 @@
 
 use crate::image_io::Image;
 
-use super::IrradianceRecord;
+/// One record as the view draws it.
+#[derive(Clone, Copy, Debug)]
+pub struct RecordMark {
+    /// Pixel whose overture sample created the record, and the pass.
+    pub pixel: [u16; 2],
+    pub pass: u16,
+    /// Validity radius in pixels at the record.
+    pub radius_pixels: f32,
+}
 
 /// Colours of passes 0, 1, 2, 3, 4+ (sRGB 8-bit).
 const PASS_COLOURS: [[u8; 3]; 5] = [
@@ -18,7 +26,7 @@ const PASS_COLOURS: [[u8; 3]; 5] = [
 ];
 
 /// 8-bit sRGB RGB bytes (rows from the top) of the placement view over `image`.
-pub fn record_view(image: &Image, records: &[IrradianceRecord], exposure_stops: f32) -> Vec<u8> {
+pub fn record_view(image: &Image, records: &[RecordMark], exposure_stops: f32) -> Vec<u8> {
     let (w, h) = (image.width, image.height);
     let mut rgb: Vec<u8> = image
         .to_srgb8(exposure_stops)
@@ -34,7 +42,7 @@ pub fn record_view(image: &Image, records: &[IrradianceRecord], exposure_stops: 
     for r in records {
         let colour = PASS_COLOURS[(r.pass as usize).min(PASS_COLOURS.len() - 1)];
         let (cx, cy) = (r.pixel[0] as f32 + 0.5, r.pixel[1] as f32 + 0.5);
-        let radius = (r.radius / r.pixel_footprint.max(1e-12)).min((w + h) as f32);
+        let radius = r.radius_pixels.min((w + h) as f32);
         // Circle outline: enough steps for one pixel per step.
         let steps = ((2.0 * std::f32::consts::PI * radius).ceil() as usize).clamp(8, 4096);
         let dim = colour.map(|c| c / 2);

@@ -67,6 +67,8 @@ pub mod debug;
 pub mod gather;
 pub mod index;
 pub mod overture;
+pub mod radiance;
+pub mod radiance_gather;
 pub mod record;
 pub mod weights;
 
@@ -102,6 +104,26 @@ pub fn lambertian_part(brdf: &AnyBrdf, wo: Vec3) -> Option<(Rgb, bool)> {
         }
         AnyBrdf::Ward(b) => {
             (b.kd().max_element() > 0.0).then_some((b.kd() * INV_PI, b.ks() == Rgb::ZERO))
+        }
+        AnyBrdf::CookTorrance(b) => {
+            (b.kd().max_element() > 0.0).then_some((b.kd() * INV_PI, false))
+        }
+        AnyBrdf::Lafortune(b) => (b.kd().max_element() > 0.0).then_some((
+            b.kd() * INV_PI,
+            b.lobes().iter().all(|l| l.rho() == Rgb::ZERO),
+        )),
+        // Diffuse terms weighted by a function of θi that vanishes at the
+        // horizon (no constant part), measured data, and SGD (whose specular
+        // term can be negative): nothing to split off.
+        AnyBrdf::GgxPlastic(_)
+        | AnyBrdf::AshikhminShirley(_)
+        | AnyBrdf::Rgl(_)
+        | AnyBrdf::Merl(_)
+        | AnyBrdf::Sgd(_) => None,
+        // ABC: kD/π plus a non-negative specular term (Löw et al. 2012).
+        AnyBrdf::Abc(b) => {
+            let kd = Rgb::from_array(b.kd.map(|k| k as f32)).max(Rgb::ZERO);
+            (kd.max_element() > 0.0).then_some((kd * INV_PI, false))
         }
         AnyBrdf::GltfPbr(b) => {
             let (m, s) = (b.metallic(), b.specular_factor());

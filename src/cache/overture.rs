@@ -86,6 +86,31 @@ pub fn pixel_footprint(camera: &PerspectiveCamera, x: usize, y: usize, p: Vec3, 
     }
 }
 
+/// The render's tiles as [x0, y0, x1, y1], row-major (the merge order).
+pub fn tiles(w: usize, h: usize) -> Vec<[usize; 4]> {
+    (0..h.div_ceil(TILE_SIZE))
+        .flat_map(|ty| {
+            (0..w.div_ceil(TILE_SIZE)).map(move |tx| {
+                [
+                    tx * TILE_SIZE,
+                    ty * TILE_SIZE,
+                    ((tx + 1) * TILE_SIZE).min(w),
+                    ((ty + 1) * TILE_SIZE).min(h),
+                ]
+            })
+        })
+        .collect()
+}
+
+/// A pool with the settings' thread count (None: rayon's global pool).
+pub fn thread_pool(settings: &RenderSettings) -> Option<rayon::ThreadPool> {
+    let threads = settings.threads.unwrap_or_else(rayon::current_num_threads);
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .ok()
+}
+
 struct TileOutput {
     records: Vec<IrradianceRecord>,
     counters: Counters,
@@ -114,24 +139,8 @@ pub fn fill(
         spacings: c.overture_spacings.clone(),
         ..FillReport::default()
     };
-    let (w, h) = (settings.width, settings.height);
-    let tiles: Vec<[usize; 4]> = (0..h.div_ceil(TILE_SIZE))
-        .flat_map(|ty| {
-            (0..w.div_ceil(TILE_SIZE)).map(move |tx| {
-                [
-                    tx * TILE_SIZE,
-                    ty * TILE_SIZE,
-                    ((tx + 1) * TILE_SIZE).min(w),
-                    ((ty + 1) * TILE_SIZE).min(h),
-                ]
-            })
-        })
-        .collect();
-    let threads = settings.threads.unwrap_or_else(rayon::current_num_threads);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .ok();
+    let tiles = tiles(settings.width, settings.height);
+    let pool = thread_pool(settings);
 
     for (pass, &spacing) in c.overture_spacings.iter().enumerate() {
         let start = Instant::now();
@@ -286,36 +295,47 @@ fn visit_pixel(
     });
 }
 
-/// Neighbour clamping (Křivánek et al. 2006): R_i ≤ R_j + ‖p_i − p_j‖ and
-/// R_j ≤ R_i + ‖p_i − p_j‖ for every new record i (index ≥ `first_new`, in
-/// order) and every record j whose sphere overlaps its own. Returns how many
-/// radii shrank.
+/// Neighbour clamping (Křivánek et al. 2006) of irradiance records; see
+/// [`neighbour_clamp_spheres`].
 pub fn neighbour_clamp(records: &mut [IrradianceRecord], first_new: usize) -> u64 {
+    let mut spheres: Vec<(Vec3, f32)> = records.iter().map(|r| (r.p, r.radius)).collect();
+    let shrunk = neighbour_clamp_spheres(&mut spheres, first_new);
+    for (r, (_, radius)) in records.iter_mut().zip(spheres) {
+        r.radius = radius;
+    }
+    shrunk
+}
+
+/// Neighbour clamping (Křivánek et al. 2006) of (centre, radius) spheres:
+/// R_i ≤ R_j + ‖p_i − p_j‖ and R_j ≤ R_i + ‖p_i − p_j‖ for every new sphere i
+/// (index ≥ `first_new`, in order) and every sphere j overlapping it.
+/// Returns how many radii shrank.
+pub fn neighbour_clamp_spheres(records: &mut [(Vec3, f32)], first_new: usize) -> u64 {
     if first_new == records.len() {
         return 0;
     }
     let index = super::SphereIndex::build(
-        records.iter().map(|r| r.p).collect(),
-        records.iter().map(|r| r.radius).collect(),
+        records.iter().map(|r| r.0).collect(),
+        records.iter().map(|r| r.1).collect(),
     );
     let mut shrunk = 0;
     let mut neighbours = Vec::new();
     for i in first_new..records.len() {
         neighbours.clear();
-        index.for_each_overlapping(records[i].p, records[i].radius, |j| neighbours.push(j));
+        index.for_each_overlapping(records[i].0, records[i].1, |j| neighbours.push(j));
         neighbours.sort_unstable();
         for &j in &neighbours {
             let j = j as usize;
             if j == i {
                 continue;
             }
-            let d = (records[i].p - records[j].p).length();
-            if records[i].radius > records[j].radius + d {
-                records[i].radius = records[j].radius + d;
+            let d = (records[i].0 - records[j].0).length();
+            if records[i].1 > records[j].1 + d {
+                records[i].1 = records[j].1 + d;
                 shrunk += 1;
             }
-            if records[j].radius > records[i].radius + d {
-                records[j].radius = records[i].radius + d;
+            if records[j].1 > records[i].1 + d {
+                records[j].1 = records[i].1 + d;
                 shrunk += 1;
             }
         }

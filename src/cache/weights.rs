@@ -44,15 +44,21 @@ impl Metric {
     /// Weight of record `r` at (p, n), or `None` if the record is not valid there.
     #[inline]
     pub fn weight(&self, r: &IrradianceRecord, p: Vec3, n: Vec3) -> Option<f32> {
-        let dp = p - r.p;
-        let distance = dp.length() / r.radius;
+        self.weight_sphere(r.p, r.n, r.radius, p, n)
+    }
+
+    /// Weight at (p, n) of a record at `rp` with normal `rn` and radius `radius`.
+    #[inline]
+    pub fn weight_sphere(&self, rp: Vec3, rn: Vec3, radius: f32, p: Vec3, n: Vec3) -> Option<f32> {
+        let dp = p - rp;
+        let distance = dp.length() / radius;
         if self.quality * distance >= 1.0 {
             return None;
         }
-        if dp.dot(n + r.n) * 0.5 < -BEHIND_TOLERANCE * r.radius {
+        if dp.dot(n + rn) * 0.5 < -BEHIND_TOLERANCE * radius {
             return None;
         }
-        let normal = (1.0 - n.dot(r.n)).max(0.0).sqrt();
+        let normal = (1.0 - n.dot(rn)).max(0.0).sqrt();
         match self.kind {
             CacheMetric::TabellionLamorlette => {
                 let e = distance.max(normal * self.inverse_normal_scale);

@@ -3,9 +3,11 @@
 //!
 //! - `path`: the reference path tracer (NEE + MIS, Russian roulette).
 //! - `irradiance_cache`: irradiance caching with gradients (diffuse baseline).
+//! - `radiance_cache`: HSH radiance caching (glossy and diffuse indirect).
 
 pub mod irradiance_cache;
 pub mod path;
+pub mod radiance_cache;
 
 use crate::camera::PerspectiveCamera;
 use crate::color::Rgb;
@@ -31,6 +33,8 @@ pub enum IntegratorKind {
     Path,
     /// Irradiance cache with Ward–Heckbert gradients (diffuse indirect from records).
     IrradianceCache,
+    /// HSH radiance cache: glossy and diffuse indirect light from rotated, interpolated records.
+    RadianceCache,
 }
 
 impl IntegratorKind {
@@ -39,6 +43,7 @@ impl IntegratorKind {
         match self {
             IntegratorKind::Path => "path",
             IntegratorKind::IrradianceCache => "irradiance-cache",
+            IntegratorKind::RadianceCache => "radiance-cache",
         }
     }
 }
@@ -59,7 +64,7 @@ pub fn render_with_report(
     camera: &PerspectiveCamera,
     settings: &RenderSettings,
     show_progress: bool,
-) -> (RenderOutput, Option<irradiance_cache::CacheReport>) {
+) -> (RenderOutput, Option<CacheReport>) {
     match settings.integrator {
         IntegratorKind::Path => {
             let integrator = path::PathIntegrator {
@@ -72,7 +77,73 @@ pub fn render_with_report(
         IntegratorKind::IrradianceCache => {
             let (out, report) =
                 irradiance_cache::render_irradiance_cache(scene, camera, settings, show_progress);
-            (out, Some(report))
+            (out, Some(CacheReport::Irradiance(report)))
+        }
+        IntegratorKind::RadianceCache => {
+            let (out, report) =
+                radiance_cache::render_radiance_cache(scene, camera, settings, show_progress);
+            (out, Some(CacheReport::Radiance(report)))
+        }
+    }
+}
+
+/// What a caching integrator reports.
+#[derive(Debug)]
+pub enum CacheReport {
+    Irradiance(irradiance_cache::CacheReport),
+    Radiance(radiance_cache::RadianceCacheReport),
+}
+
+impl CacheReport {
+    /// Stats JSON fields.
+    pub fn to_json(&self) -> serde_json::Value {
+        match self {
+            CacheReport::Irradiance(r) => r.to_json(),
+            CacheReport::Radiance(r) => r.to_json(),
+        }
+    }
+
+    /// Record marks for the placement view.
+    pub fn marks(&self) -> Vec<crate::cache::debug::RecordMark> {
+        use crate::cache::debug::RecordMark;
+        match self {
+            CacheReport::Irradiance(r) => r
+                .cache
+                .records
+                .iter()
+                .map(|r| RecordMark {
+                    pixel: r.pixel,
+                    pass: r.pass,
+                    radius_pixels: r.radius / r.pixel_footprint.max(1e-12),
+                })
+                .collect(),
+            CacheReport::Radiance(r) => r
+                .cache
+                .records
+                .iter()
+                .filter(|r| r.depth == 1)
+                .map(|r| RecordMark {
+                    pixel: r.pixel,
+                    pass: r.pass,
+                    radius_pixels: r.radius / r.pixel_footprint.max(1e-12),
+                })
+                .collect(),
+        }
+    }
+
+    /// The irradiance cache's report, if that is what this is.
+    pub fn into_irradiance(self) -> Option<irradiance_cache::CacheReport> {
+        match self {
+            CacheReport::Irradiance(r) => Some(r),
+            CacheReport::Radiance(_) => None,
+        }
+    }
+
+    /// The radiance cache's report, if that is what this is.
+    pub fn into_radiance(self) -> Option<radiance_cache::RadianceCacheReport> {
+        match self {
+            CacheReport::Radiance(r) => Some(r),
+            CacheReport::Irradiance(_) => None,
         }
     }
 }

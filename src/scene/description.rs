@@ -55,6 +55,13 @@ pub struct Material {
     pub double_sided: bool,
     /// glTF material `extras` key `"radcache_brdf"`: a BRDF library entry name.
     pub brdf_override: Option<String>,
+    /// BRDF library binding (glTF extras or a scene `.toml`): replaces the
+    /// metallic-roughness BRDF everywhere on the material when set.
+    pub bound_brdf: Option<crate::brdf::AnyBrdf>,
+    /// Name of the bound library entry.
+    pub bound_name: Option<String>,
+    /// The bound entry's baked HSH table; `None` when not cacheable or not loaded.
+    pub bound_table: Option<std::sync::Arc<crate::brdf::hsh_table::HshBrdfTable>>,
 }
 
 impl Default for Material {
@@ -76,6 +83,9 @@ impl Default for Material {
             ior: 1.5,
             double_sided: false,
             brdf_override: None,
+            bound_brdf: None,
+            bound_name: None,
+            bound_table: None,
         }
     }
 }

@@ -12,9 +12,12 @@ impl Material {
     /// The BRDF at texture coordinate `uv` (glTF 2.0 metallic-roughness with
     /// KHR_materials_specular; texture channels per glTF §3.9.2: roughness in G and
     /// metallic in B of metallicRoughnessTexture, specularFactor in A of
-    /// specularTexture).
+    /// specularTexture). A bound library BRDF ([`Material::bound_brdf`]) wins.
     #[inline]
     pub fn brdf_at(&self, textures: &[Texture], uv: Vec2) -> AnyBrdf {
+        if let Some(bound) = self.bound_brdf {
+            return bound;
+        }
         let mut base = self.base_color.truncate();
         if let Some(t) = &self.base_color_texture {
             base *= t.sample(textures, uv).truncate();

@@ -7,6 +7,7 @@ pub mod error;
 pub mod gltf;
 pub mod material;
 pub mod texture;
+pub mod toml_scene;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -27,11 +28,25 @@ use texture::Texture;
 /// Radiance of the default environment of a scene without any light.
 pub const DEFAULT_ENVIRONMENT_RADIANCE: f32 = 1.0;
 
+/// Where the BRDF library and the data folder are (the global `--brdfs` /
+/// `--data`); `None` falls back to the environment, then the defaults of
+/// [`crate::brdf::library`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LibraryLocation {
+    pub brdfs: Option<PathBuf>,
+    pub data: Option<PathBuf>,
+}
+
 /// How to load a scene.
 #[derive(Clone, Debug, Default)]
 pub struct SceneOptions {
     /// Allow glTF buffer/image URIs outside the scene file's folder.
     pub allow_external_uris: bool,
+    /// BRDF library used by material bindings.
+    pub library: LibraryLocation,
+    /// Also attach the bound entries' HSH tables (read, or baked and saved
+    /// when absent or stale); the radiance cache needs them.
+    pub load_tables: bool,
 }
 
 /// A scene ready to render.
@@ -51,42 +66,141 @@ pub struct Scene {
     pub bvh_seconds: f64,
     /// True when the default uniform environment was added (no light in the file).
     pub default_environment: bool,
+    /// Camera used when none is asked for (a scene `.toml`'s `camera`).
+    pub default_camera: Option<usize>,
 }
 
-/// Load a scene file (`.gltf` / `.glb`) and prepare it for rendering.
-/// `environment` replaces the default lighting: without it, a scene with no
-/// light at all gets a uniform white environment of radiance
+/// Load a scene file (`.gltf` / `.glb`, or a `.toml` render description
+/// naming a glTF file) and prepare it for rendering; materials bound to BRDF
+/// library entries (glTF extras `"radcache_brdf"`, the `.toml`'s
+/// `[materials]`) get their library BRDF. `environment` replaces the default
+/// lighting (and a `.toml` environment): without any, a scene with no light
+/// at all gets a uniform white environment of radiance
 /// [`DEFAULT_ENVIRONMENT_RADIANCE`].
 pub fn load(
     path: &Path,
     options: &SceneOptions,
     environment: Option<Environment>,
 ) -> Result<Scene, SceneError> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase());
-    let desc = match ext.as_deref() {
-        Some("gltf") | Some("glb") => gltf::load_gltf(
-            path,
-            &gltf::LoadOptions {
-                allow_external_uris: options.allow_external_uris,
-            },
-        )?,
+    let extension = |p: &Path| {
+        p.extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+    };
+    // A render description names the glTF file.
+    let render = match extension(path).as_deref() {
+        Some("toml") => {
+            let data_dir = crate::brdf::library::resolve_data_dir(options.library.data.as_deref());
+            Some(toml_scene::read(path, &data_dir)?)
+        }
+        Some("gltf") | Some("glb") => None,
         _ => {
             return Err(SceneError::Invalid {
                 path: path.to_path_buf(),
-                message: "unsupported scene file type (expected .gltf or .glb)".into(),
+                message: "unsupported scene file type (expected .gltf, .glb or .toml)".into(),
             })
         }
     };
+    let gltf_path = render.as_ref().map_or(path, |r| r.gltf.as_path());
+    if !matches!(extension(gltf_path).as_deref(), Some("gltf") | Some("glb")) {
+        return Err(SceneError::Invalid {
+            path: path.to_path_buf(),
+            message: format!(
+                "`gltf` = {}: expected a .gltf or .glb file",
+                gltf_path.display()
+            ),
+        });
+    }
+    let mut desc = gltf::load_gltf(
+        gltf_path,
+        &gltf::LoadOptions {
+            allow_external_uris: options.allow_external_uris,
+        },
+    )?;
+    // Extra lights, then library bindings.
+    let toml_environment = render
+        .as_ref()
+        .and_then(|r| toml_scene::add_lights(&mut desc, &r.lights));
+    bind_materials(path, &mut desc, render.as_ref(), options)?;
     if desc.mesh.indices.is_empty() {
         return Err(SceneError::Invalid {
             path: path.to_path_buf(),
             message: "scene has no triangles to render".into(),
         });
     }
-    Ok(Scene::from_description(path, desc, environment))
+    let default_camera = render.as_ref().and_then(|r| r.camera);
+    if let Some(i) = default_camera.filter(|&i| i >= desc.cameras.len()) {
+        return Err(SceneError::Invalid {
+            path: path.to_path_buf(),
+            message: format!(
+                "`camera` = {i}: the glTF has {} perspective camera(s)",
+                desc.cameras.len()
+            ),
+        });
+    }
+    let environment = environment.or(toml_environment.map(Environment::Uniform));
+    let mut scene = Scene::from_description(path, desc, environment);
+    scene.default_camera = default_camera;
+    Ok(scene)
+}
+
+/// Resolves the library bindings of the materials: glTF extras first, then
+/// the `.toml`'s `[materials]` (which wins). Opens the library only when a
+/// binding exists; an unknown entry is an error naming `path` and the entry.
+fn bind_materials(
+    path: &Path,
+    desc: &mut SceneDescription,
+    render: Option<&toml_scene::RenderDescription>,
+    options: &SceneOptions,
+) -> Result<(), SceneError> {
+    use crate::brdf::library::{resolve_data_dir, resolve_library_dir, Library};
+    let mut bindings: Vec<(usize, String)> = desc
+        .materials
+        .iter()
+        .enumerate()
+        .filter_map(|(i, m)| m.brdf_override.clone().map(|n| (i, n)))
+        .collect();
+    if let Some(r) = render {
+        for (key, entry) in &r.materials {
+            for i in toml_scene::material_indices(path, &desc.materials, key)? {
+                bindings.retain(|(j, _)| *j != i);
+                bindings.push((i, entry.clone()));
+            }
+        }
+    }
+    if bindings.is_empty() {
+        return Ok(());
+    }
+    let invalid = |message: String| SceneError::Invalid {
+        path: path.to_path_buf(),
+        message,
+    };
+    let library = Library::open(
+        &resolve_library_dir(options.library.brdfs.as_deref()),
+        &resolve_data_dir(options.library.data.as_deref()),
+    )
+    .map_err(|e| invalid(format!("BRDF library: {e}")))?;
+    let mut tables = std::collections::HashMap::new();
+    for (i, name) in bindings {
+        let material = &mut desc.materials[i];
+        let context = |e: crate::brdf::library::LibraryError| {
+            invalid(format!(
+                "material {i} {:?} is bound to BRDF library entry `{name}`: {e}",
+                material.name
+            ))
+        };
+        let entry = library.entry(&name).map_err(context)?;
+        let brdf = entry.brdf().map_err(context)?;
+        if options.load_tables && !tables.contains_key(&name) {
+            let (table, _) = library.table(entry).map_err(context)?;
+            let cacheable = entry.is_cacheable(&table);
+            tables.insert(name.clone(), cacheable.then_some(table));
+        }
+        material.bound_brdf = Some(brdf);
+        material.bound_table = tables.get(&name).cloned().flatten();
+        material.bound_name = Some(name);
+    }
+    Ok(())
 }
 
 impl Scene {
@@ -155,18 +269,19 @@ impl Scene {
             load_stats: stats,
             bvh_seconds,
             default_environment,
+            default_camera: None,
         }
     }
 
-    /// The render camera: glTF camera `index` (default: the first), or a camera
-    /// framing the scene bounds when the scene has none.
+    /// The render camera: glTF camera `index` (default: [`Scene::default_camera`],
+    /// else the first), or a camera framing the scene bounds when the scene has none.
     pub fn camera(
         &self,
         index: Option<usize>,
         width: usize,
         height: usize,
     ) -> Result<PerspectiveCamera, SceneError> {
-        match (index, self.cameras.first()) {
+        match (index.or(self.default_camera), self.cameras.first()) {
             (None, None) => Ok(PerspectiveCamera::framing(
                 self.center,
                 self.radius,

@@ -2,9 +2,13 @@
 
 #![allow(dead_code)] // each test crate uses a subset
 
+use std::path::Path;
+
 use glam::{Affine3A, Vec2, Vec3, Vec4};
+use radcache::color::Rgb;
 pub use radcache::scene::description::Camera;
-use radcache::scene::description::{Material, SceneDescription, TriangleMesh};
+use radcache::scene::description::{Material, PunctualLight, SceneDescription, TriangleMesh};
+use radcache::scene::Scene;
 
 /// Unit icosphere triangles (CCW seen from outside), `levels` subdivisions.
 pub fn icosphere(levels: u32) -> Vec<[Vec3; 3]> {
@@ -111,4 +115,37 @@ pub fn description(camera: Camera) -> SceneDescription {
 /// Base colour helper.
 pub fn rgba(c: Vec3) -> Vec4 {
     c.extend(1.0)
+}
+
+pub fn quad(y: f32, half: f32, up: bool) -> Vec<[Vec3; 3]> {
+    let (a, b, c, d) = (
+        Vec3::new(-half, y, -half),
+        Vec3::new(-half, y, half),
+        Vec3::new(half, y, half),
+        Vec3::new(half, y, -half),
+    );
+    if up {
+        vec![[a, b, c], [a, c, d]]
+    } else {
+        vec![[a, c, b], [a, d, c]]
+    }
+}
+
+/// A large ground at y = 0 under a floating double-sided square at y = 1 whose
+/// underside a point light at (0, 0.5, 0) lights: the ground's indirect
+/// irradiance is the square's reflected light, varying across its shadow edge.
+pub fn occluder_scene() -> Scene {
+    let mut desc = description(camera_at(Vec3::new(0.0, 0.5, 4.0), 40.0));
+    desc.materials.push(lambert(Vec3::splat(0.5)));
+    desc.materials.push(Material {
+        double_sided: true,
+        ..lambert(Vec3::new(0.8, 0.6, 0.4))
+    });
+    push_flat(&mut desc.mesh, &quad(0.0, 10.0, true), 0);
+    push_flat(&mut desc.mesh, &quad(1.0, 0.5, true), 1);
+    desc.lights.push(PunctualLight::Point {
+        position: Vec3::new(0.0, 0.5, 0.0),
+        intensity: Rgb::splat(4.0),
+    });
+    Scene::from_description(Path::new("occluder"), desc, None)
 }

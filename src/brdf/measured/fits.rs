@@ -25,9 +25,18 @@
 //! # Conventions
 //! Both models are reciprocal (symmetric in `wo`, `wi`), so the direction
 //! naming does not matter; `eval` returns f_r **without** the cosine, zero when
-//! either direction is at or below the surface. Sampling is cosine-weighted
-//! (pdf = cos θi / π): simple and unbiased, not importance sampling of the
-//! specular lobe — expect noise on the glossy materials.
+//! either direction is at or below the surface.
+//!
+//! # Sampling
+//! An even mixture ([`LOBE_PROBABILITY`] = ½) of the cosine hemisphere and a
+//! half-vector lobe reflected about h (pdf p_h(h)/(4 wo·h)); the cosine half
+//! keeps every direction sampled (pdf ≥ cos θi/(2π)) and covers the fits'
+//! heavy tails:
+//! - SGD: the Beckmann density D(h) cos θh of the peak's curvature: near
+//!   θh = 0, ln D ≈ −tan²θh (1/α + p/α²) (a = α + tan²θh/α), i.e. a Beckmann
+//!   width α_B² = α²/(α + p), from the green channel, clamped to [1e-3, 1].
+//! - ABC: the ABC distribution itself, p_h ∝ (1 + B(1 − cos θh))^{−C} per
+//!   steradian, sampled exactly by inverting its CDF in 1 − cos θh.
 //!
 //! # Caveats
 //! The fits are smooth stand-ins for the measured data, not the data; their
@@ -40,6 +49,8 @@ use std::path::{Path, PathBuf};
 use glam::{Vec2, Vec3};
 
 use super::error::MeasuredError;
+use crate::brdf::cook_torrance::BeckmannDistribution;
+use crate::brdf::microfacet::reflect;
 use crate::brdf::BrdfSample;
 use crate::color::Rgb;
 use crate::math::sampling::{cosine_hemisphere_pdf, sample_cosine_hemisphere};
@@ -138,18 +149,86 @@ impl Sgd {
         Rgb::new(f(0), f(1), f(2))
     }
 
-    /// Cosine-hemisphere density, per steradian of `wi`.
-    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        cosine_pdf(wo, wi)
+    /// `(eval, pdf)` in one call (the [`AnyBrdf`](crate::brdf::AnyBrdf) interface).
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+        (self.eval(wo, wi), self.pdf(wo, wi))
     }
 
-    /// Cosine-weighted sample; `f = eval`, `pdf = pdf`; `None` when `wo.z ≤ 0`.
-    pub fn sample(&self, wo: Vec3, _u_lobe: f32, u: Vec2) -> Option<BrdfSample> {
-        cosine_sample(wo, u, |wi| self.eval(wo, wi))
+    /// The sampling lobe: Beckmann of width α_B² = α²/(α + p) (module doc).
+    fn lobe(&self) -> BeckmannDistribution {
+        let (alpha, p) = (self.alpha[1], self.p[1]);
+        let width = (alpha * alpha / (alpha + p)).sqrt();
+        let width = if width.is_finite() { width } else { 1.0 };
+        BeckmannDistribution::new((width as f32).clamp(1e-3, 1.0))
+    }
+
+    /// Mixture density of [`sample`](Self::sample) (module doc), per steradian of `wi`.
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        let lobe = self.lobe();
+        mixture_pdf(wo, wi, |h| lobe.d(h) * h.z)
+    }
+
+    /// Mixture sample: `u_lobe` < ½ picks the Beckmann lobe, else the cosine
+    /// hemisphere; `f = eval`, `pdf = pdf`; `None` when `wo.z ≤ 0` or `wi` is below.
+    pub fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BrdfSample> {
+        let lobe = self.lobe();
+        mixture_sample(
+            wo,
+            u_lobe,
+            u,
+            |u| lobe.sample(u),
+            |wi| (self.eval(wo, wi), self.pdf(wo, wi)),
+        )
     }
 }
 
 impl Abc {
+    /// Normalisation N = ∫₀¹ (1 + B x)^{−C} dx of the ABC half-vector density.
+    fn lobe_norm(&self) -> f64 {
+        let (b, c) = (self.b, self.c);
+        if (1.0 - c).abs() < 1e-6 {
+            (1.0 + b).ln() / b
+        } else {
+            ((1.0 + b).powf(1.0 - c) - 1.0) / (b * (1.0 - c))
+        }
+    }
+
+    /// Density (1 + B (1 − cos θh))^{−C}/(2π N) per steradian of h.
+    fn lobe_pdf(&self, h: Vec3) -> f32 {
+        if h.z <= 0.0 {
+            return 0.0;
+        }
+        let h = h.as_dvec3();
+        // 1 − cos θh = sin²θh/(1 + cos θh), free of cancellation.
+        let x = (h.x * h.x + h.y * h.y) / (1.0 + h.z);
+        let p = (1.0 + self.b * x).powf(-self.c) / (2.0 * std::f64::consts::PI * self.lobe_norm());
+        if p.is_finite() {
+            p as f32
+        } else {
+            0.0
+        }
+    }
+
+    /// Half vector from [`lobe_pdf`](Self::lobe_pdf): x = 1 − cos θh by the
+    /// inverse CDF (1 + B x)^{1−C} = 1 + u₁ ((1 + B)^{1−C} − 1), φh = 2π u₂.
+    fn sample_lobe(&self, u: Vec2) -> Vec3 {
+        let (b, c, u1) = (self.b, self.c, u.x as f64);
+        let x = if (1.0 - c).abs() < 1e-6 {
+            ((1.0 + b).powf(u1) - 1.0) / b
+        } else {
+            let e = 1.0 - c;
+            ((1.0 + u1 * ((1.0 + b).powf(e) - 1.0)).powf(1.0 / e) - 1.0) / b
+        };
+        let x = if x.is_finite() {
+            x.clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let (cos, sin) = (1.0 - x, (x * (2.0 - x)).max(0.0).sqrt());
+        let (sp, cp) = (2.0 * std::f64::consts::PI * u.y as f64).sin_cos();
+        glam::DVec3::new(sin * cp, sin * sp, cos).as_vec3()
+    }
+
     /// f_r **without** the cosine (f64 evaluation, reciprocal).
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
         let Some((cos_i, cos_o, cos_h, ih, oh)) = geometry(wo, wi) else {
@@ -173,15 +252,71 @@ impl Abc {
         Rgb::new(f(0), f(1), f(2))
     }
 
-    /// Cosine-hemisphere density, per steradian of `wi`.
-    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        cosine_pdf(wo, wi)
+    /// `(eval, pdf)` in one call (the [`AnyBrdf`](crate::brdf::AnyBrdf) interface).
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+        (self.eval(wo, wi), self.pdf(wo, wi))
     }
 
-    /// Cosine-weighted sample; `f = eval`, `pdf = pdf`; `None` when `wo.z ≤ 0`.
-    pub fn sample(&self, wo: Vec3, _u_lobe: f32, u: Vec2) -> Option<BrdfSample> {
-        cosine_sample(wo, u, |wi| self.eval(wo, wi))
+    /// Mixture density of [`sample`](Self::sample) (module doc), per steradian of `wi`.
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        mixture_pdf(wo, wi, |h| self.lobe_pdf(h))
     }
+
+    /// Mixture sample: `u_lobe` < ½ picks the ABC lobe, else the cosine
+    /// hemisphere; `f = eval`, `pdf = pdf`; `None` when `wo.z ≤ 0` or `wi` is below.
+    pub fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BrdfSample> {
+        mixture_sample(
+            wo,
+            u_lobe,
+            u,
+            |u| self.sample_lobe(u),
+            |wi| (self.eval(wo, wi), self.pdf(wo, wi)),
+        )
+    }
+}
+
+/// Probability of the half-vector lobe in the fits' mixture samplers.
+pub const LOBE_PROBABILITY: f32 = 0.5;
+
+/// LOBE_PROBABILITY · p_h(h)/(4 wo·h) + (1 − LOBE_PROBABILITY) · cos θi/π,
+/// h the half vector; zero when either direction is below the surface.
+fn mixture_pdf(wo: Vec3, wi: Vec3, half_pdf: impl Fn(Vec3) -> f32) -> f32 {
+    if wo.z <= 0.0 || wi.z <= 0.0 {
+        return 0.0;
+    }
+    let sum = wo + wi;
+    let length = sum.length();
+    // wo·h = |wo + wi|/2.
+    let lobe = half_pdf(sum / length) / (2.0 * length);
+    LOBE_PROBABILITY * lobe + (1.0 - LOBE_PROBABILITY) * cosine_hemisphere_pdf(wi)
+}
+
+/// Lobe (half vector reflected) if `u_lobe` < [`LOBE_PROBABILITY`], else the
+/// cosine hemisphere; `f` and `pdf` from `eval_pdf` at the returned direction.
+fn mixture_sample(
+    wo: Vec3,
+    u_lobe: f32,
+    u: Vec2,
+    sample_half: impl Fn(Vec2) -> Vec3,
+    eval_pdf: impl Fn(Vec3) -> (Rgb, f32),
+) -> Option<BrdfSample> {
+    if wo.z <= 0.0 {
+        return None;
+    }
+    let wi = if u_lobe < LOBE_PROBABILITY {
+        let h = sample_half(u);
+        if wo.dot(h) <= 0.0 {
+            return None;
+        }
+        reflect(wo, h).normalize()
+    } else {
+        sample_cosine_hemisphere(u)
+    };
+    if wi.z <= 0.0 || !wi.is_finite() {
+        return None;
+    }
+    let (f, pdf) = eval_pdf(wi);
+    (pdf > 0.0).then_some(BrdfSample { wi, f, pdf })
 }
 
 /// Cosine-hemisphere pdf of `wi`, zero when either direction is below the surface.

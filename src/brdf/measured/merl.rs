@@ -221,6 +221,20 @@ impl MerlBrdf {
         Rgb::from_array(self.values[bin_index(th, td, pd)])
     }
 
+    /// `(eval, pdf)` in one call (the [`AnyBrdf`](crate::brdf::AnyBrdf) interface).
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+        (self.eval(wo, wi), self.pdf(wo, wi))
+    }
+
+    /// Leaks the loaded table to `'static` so that it can be held by the
+    /// `Copy` enum [`AnyBrdf`](crate::brdf::AnyBrdf) without reference
+    /// counting or lifetimes. Call once per loaded file: the memory lives
+    /// until the process exits, which for a CLI run is what a loaded
+    /// material does anyway.
+    pub fn leak(self) -> &'static Self {
+        Box::leak(Box::new(self))
+    }
+
     /// Cosine-hemisphere density, per steradian of `wi`.
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         cosine_pdf(wo, wi)

@@ -1,6 +1,14 @@
 //! Measured and fitted BRDFs: tabulated data read from files, each type
 //! holding heap tables (hence not `Copy`), with the same `eval` / `pdf` /
-//! `sample` methods as the analytic models of [`crate::brdf`].
+//! `eval_pdf` / `sample` methods as the analytic models of [`crate::brdf`].
+//!
+//! They are [`AnyBrdf`](crate::brdf::AnyBrdf) variants: `Rgl(&'static RglBrdf)`,
+//! `Merl(&'static MerlBrdf)`, `Sgd(Sgd)`, `Abc(Abc)`. The tables are held by
+//! `&'static` reference so that `AnyBrdf` stays `Copy` and monomorphic (no
+//! `Arc`, no lifetime parameter through the integrators): whoever loads a file
+//! calls [`RglBrdf::leak`] / [`MerlBrdf::leak`] once, and the table lives for
+//! the rest of the process — one leak per loaded file, which for a CLI run is
+//! the lifetime a loaded material has anyway. The fits are small `Copy` values.
 //!
 //! | type | source | file |
 //! |---|---|---|
@@ -18,7 +26,9 @@
 //!   `eval`/`pdf` give for the sampled `wi`; `None` when `wo.z ≤ 0` or the
 //!   sampled direction is below the surface.
 //! - Sampling: RGL importance-samples the tabulated luminance through the VNDF
-//!   warp (as the paper); MERL and the fits sample the cosine hemisphere.
+//!   warp (as the paper); MERL samples the cosine hemisphere; the fits an even
+//!   mixture of the cosine hemisphere and a half-vector lobe matched to the
+//!   fit (Beckmann of the SGD peak, the ABC distribution itself; `fits.rs`).
 //!
 //! # Errors
 //! Every reader returns a [`MeasuredError`] naming the file and the problem.

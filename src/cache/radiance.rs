@@ -1,0 +1,742 @@
+//! The HSH radiance cache (Křivánek, Gautron, Pattanaik, Bouatouch, TVCG
+//! 2005; Křivánek et al., SCCG 2005 and EGSR 2006): records of incident
+//! indirect radiance as HSH coefficients with translational gradients,
+//! interpolated after exact rotation into the query frame.
+//!
+//! # Record
+//! Position, frame (t, b, n), band count n (the material's), RGB coefficients
+//! Λ (n² per channel), ∂Λ/∂t and ∂Λ/∂b (record-frame x and y), validity radius,
+//! and the path depth it was gathered at. Coefficients live in one arena
+//! (`9 n²` f32 per record: Λ, ∂Λ/∂t, ∂Λ/∂b), so storage is sized to the band
+//! count actually needed.
+//!
+//! # Radius
+//! As the irradiance cache (`overture.rs`): R = ½ min hit distance (rays
+//! ≤ 80° from n), gradient limiting R ≤ λ₀/‖∇λ₀‖ per channel, the
+//! [R_min, R_max] pixel-footprint clamp (gradients scaled when R is raised),
+//! neighbour clamping at merge. Then R is divided by the glossiness factor
+//! `s(n) = sqrt(n / 2)` ([`glossy_radius_scale`]): a glossy lobe resolves
+//! angular detail ~π/n of the incident field, whose translational change is
+//! ∝ n faster than the cos-weighted integral of a 2-band (diffuse) record;
+//! √n is the compromise measured on the scenes in `scenes/` (records grow
+//! as n, not n²). Only the distance term tightens: rotation is exact.
+//!
+//! # Lookup (interpolation)
+//! A record k serves a query (p, frame, bands B, depth d) if it was gathered
+//! at the same depth d (so its gather had exactly the depth budget the path
+//! tracer has there), has ≥ B bands, the Tabellion–Lamorlette weight w_k > 0
+//! and it is not behind p. Its coefficients are extrapolated in its own frame,
+//! `Λ_k + (Δp·t_k) ∂Λ/∂t + (Δp·b_k) ∂Λ/∂b`, truncated to B bands, rotated
+//! into the query frame (z-rotations + tabulated tilt, [`crate::hsh::Rotation`];
+//! records beyond the tilt table's range are skipped) and averaged with
+//! weights w_k.
+//!
+//! # Determinism
+//! As in the irradiance cache: tile-local buffers merged in tile order.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+use crate::brdf::hsh_table::HshBrdfTable;
+use crate::camera::PerspectiveCamera;
+use crate::color::Rgb;
+use crate::hsh::{rotation_between, RgbCoefficients, Rotation};
+use crate::math::sampler::hash2;
+use crate::math::{Frame, Sampler};
+use crate::scene::Scene;
+use crate::settings::RenderSettings;
+use crate::stats::Counters;
+
+use super::gather::RADIUS_MAX_THETA_DEGREES;
+use super::overture::{neighbour_clamp_spheres, pixel_footprint};
+use super::radiance_gather::{
+    gather_radiance, horizon_sector, BoundaryTables, RadianceGatherQuery, RadianceScratch,
+    HORIZON_SECTORS,
+};
+use super::{Metric, SphereIndex, MIN_WEIGHT};
+use crate::integrators::path::{shading_frame, PathParams};
+
+/// Sampler domain of the overture's depth-2 probe rays.
+pub const DOMAIN_PROBE: u32 = 0x7072_6f62;
+/// Sampler domain of the overture's slot probes.
+pub const DOMAIN_SLOT: u32 = 0x736c_6f74;
+
+/// Radius divisor for an n-band record (module doc).
+#[inline]
+pub fn glossy_radius_scale(bands: usize) -> f32 {
+    (bands as f32 / 2.0).sqrt().max(1.0)
+}
+
+/// How the radiance cache shades a material.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Copy, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShadingMode {
+    /// All of f_r from the cache through its HSH table (Σ λ_i f_i(wo)).
+    Table,
+    /// Too sharp for the table but with a Lambertian part k(wo)·ρ/π
+    /// ([`super::lambertian_part`]): that part from a 2-band record's
+    /// irradiance, the remainder path traced (as the irradiance cache does).
+    LambertianSplit,
+    /// Path traced with BRDF sampling (continuations use depth-2 records).
+    #[default]
+    PathTraced,
+}
+
+/// How a material is shaded by the radiance cache.
+#[derive(Clone, Debug, Default)]
+pub struct MaterialShading {
+    pub mode: ShadingMode,
+    /// Its HSH table (mode `Table` only).
+    pub table: Option<Arc<HshBrdfTable>>,
+    /// Bands of its records (0 when path traced, 2 for the split).
+    pub bands: usize,
+    /// Relative L2 projection error of f·cos at `bands` (at 10 when the table
+    /// is not used; NaN when no table was baked).
+    pub error: f64,
+}
+
+/// ⟨cos θ, H_0^0⟩ = √(π/2) and ⟨cos θ, H_1^0⟩ = √(π/6): cos θ lies in the
+/// 2-band span, so E = ∫ L cos dω = c₀ λ₀ + c₂ λ₂ exactly.
+pub const COS_PROJECTION: [f32; 2] = [1.253_314_1, 0.723_601_2];
+
+/// Irradiance of a 2-band (or larger) coefficient set, clamped at 0.
+#[inline]
+pub fn irradiance<const N2: usize>(lambda: &RgbCoefficients<N2>) -> Rgb {
+    let e =
+        |c: &crate::hsh::Coefficients<N2>| COS_PROJECTION[0] * c.0[0] + COS_PROJECTION[1] * c.0[2];
+    Rgb::new(
+        e(&lambda.channels[0]),
+        e(&lambda.channels[1]),
+        e(&lambda.channels[2]),
+    )
+    .max(Rgb::ZERO)
+}
+
+/// One radiance record (coefficients in [`RadianceCache::data`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RadianceRecord {
+    pub p: Vec3,
+    pub frame: Frame,
+    /// Validity radius after all clamps and the glossy scale.
+    pub radius: f32,
+    /// ½ min hit distance of the gather (before clamps): the slot probe's
+    /// bound ([`slot_probe`]).
+    pub geometric_radius: f32,
+    pub pixel_footprint: f32,
+    /// Offset of the record's 9·bands² floats in the arena.
+    pub offset: u32,
+    pub bands: u8,
+    /// Path depth the record was gathered at (1 = camera-ray hit).
+    pub depth: u8,
+    pub pass: u16,
+    pub pixel: [u16; 2],
+    /// Tangent-plane distance to the nearest near-horizon occluder per
+    /// azimuth sector (gather.rs); a query farther than that in its sector
+    /// lies past the occluder and is not served.
+    pub horizon: [f32; HORIZON_SECTORS],
+}
+
+impl RadianceRecord {
+    /// Whether `p` lies past a near-horizon occluder of this record, or more
+    /// than half a pixel footprint behind its tangent plane (stricter than
+    /// the metric's 5 % of R, which lets a ceiling 1 cm above a light
+    /// fixture read the fixture's records).
+    #[inline]
+    pub fn occluded(&self, p: Vec3) -> bool {
+        let d = p - self.p;
+        if d.dot(self.frame.n) < -0.5 * self.pixel_footprint {
+            return true;
+        }
+        let (x, y) = (d.dot(self.frame.t), d.dot(self.frame.b));
+        let h = self.horizon[horizon_sector(x, y)];
+        h.is_finite() && x * x + y * y > h * h
+    }
+
+    #[inline]
+    fn n2(&self) -> usize {
+        self.bands as usize * self.bands as usize
+    }
+}
+
+/// Records, their coefficient arena and the index (read-only when rendering).
+#[derive(Debug, Default)]
+pub struct RadianceCache {
+    pub records: Vec<RadianceRecord>,
+    pub data: Vec<f32>,
+    pub index: SphereIndex,
+    pub min_quality: f32,
+    pub use_gradients: bool,
+}
+
+/// Lookup counters (sums commute: totals do not depend on the thread count).
+#[derive(Debug, Default)]
+pub struct RadianceLookupCounters {
+    pub lookups: AtomicU64,
+    pub hits: AtomicU64,
+    pub negative_clamps: AtomicU64,
+}
+
+impl RadianceCache {
+    pub fn rebuild_index(&mut self, min_quality: f32) {
+        self.min_quality = min_quality;
+        self.index = SphereIndex::build(
+            self.records.iter().map(|r| r.p).collect(),
+            self.records
+                .iter()
+                .map(|r| r.radius / min_quality)
+                .collect(),
+        );
+    }
+
+    /// Extrapolated, truncated and rotated coefficients of record `r` in the
+    /// query frame; `None` beyond the tilt table.
+    #[inline]
+    fn record_in_frame<const N2: usize>(
+        data: &[f32],
+        r: &RadianceRecord,
+        p: Vec3,
+        frame: &Frame,
+        use_gradients: bool,
+    ) -> Option<RgbCoefficients<N2>> {
+        let rn2 = r.n2();
+        debug_assert!(N2 <= rn2);
+        let base = r.offset as usize;
+        let block = &data[base..base + 9 * rn2];
+        let dp = p - r.p;
+        let (dx, dy) = if use_gradients {
+            (dp.dot(r.frame.t), dp.dot(r.frame.b))
+        } else {
+            (0.0, 0.0)
+        };
+        let mut c = RgbCoefficients::<N2>::default();
+        for (ch, out) in c.channels.iter_mut().enumerate() {
+            let l = &block[ch * rn2..ch * rn2 + N2];
+            let gt = &block[(3 + ch) * rn2..(3 + ch) * rn2 + N2];
+            let gb = &block[(6 + ch) * rn2..(6 + ch) * rn2 + N2];
+            for i in 0..N2 {
+                out.0[i] = l[i] + dx * gt[i] + dy * gb[i];
+            }
+        }
+        rotate_into(&c, &r.frame, frame)
+    }
+
+    /// Σ w_k Λ_k (query frame) and Σ w_k over the records valid at the query.
+    #[inline]
+    pub fn accumulate<const N2: usize>(
+        &self,
+        p: Vec3,
+        frame: &Frame,
+        depth: u8,
+        metric: &Metric,
+    ) -> (RgbCoefficients<N2>, f32) {
+        let bands = crate::hsh::bands_of(N2) as u8;
+        let mut sum = RgbCoefficients::<N2>::default();
+        let mut weight = 0.0f32;
+        let mut visit = |r: &RadianceRecord| {
+            if r.depth != depth || r.bands < bands || r.occluded(p) {
+                return;
+            }
+            let Some(w) = metric.weight_sphere(r.p, r.frame.n, r.radius, p, frame.n) else {
+                return;
+            };
+            if let Some(c) =
+                Self::record_in_frame::<N2>(&self.data, r, p, frame, self.use_gradients)
+            {
+                for (s, c) in sum.channels.iter_mut().zip(c.channels.iter()) {
+                    for (s, c) in s.0.iter_mut().zip(c.0.iter()) {
+                        *s += w * c;
+                    }
+                }
+                weight += w;
+            }
+        };
+        self.index
+            .for_each_overlapping(p, 0.0, |i| visit(&self.records[i as usize]));
+        (sum, weight)
+    }
+
+    /// Interpolated incident radiance coefficients, or `None` on a miss.
+    #[inline]
+    pub fn lookup<const N2: usize>(
+        &self,
+        p: Vec3,
+        frame: &Frame,
+        depth: u8,
+        metric: &Metric,
+    ) -> Option<RgbCoefficients<N2>> {
+        let (mut sum, weight) = self.accumulate::<N2>(p, frame, depth, metric);
+        if weight <= MIN_WEIGHT {
+            return None;
+        }
+        let inv = 1.0 / weight;
+        for c in &mut sum.channels {
+            for v in &mut c.0 {
+                *v *= inv;
+            }
+        }
+        Some(sum)
+    }
+
+    /// Σ w_k of the records that would serve a query with `bands` bands at
+    /// (p, n, depth), including not-yet-indexed `extra` records (overture),
+    /// and the largest reach min(R_k, R_geom,k) − ‖p − p_k‖ among them.
+    pub fn coverage(
+        &self,
+        p: Vec3,
+        n: Vec3,
+        depth: u8,
+        bands: usize,
+        metric: &Metric,
+        extra: &[RadianceRecord],
+    ) -> (f32, f32) {
+        let (mut weight, mut reach) = (0.0, 0.0f32);
+        let mut visit = |r: &RadianceRecord| {
+            if r.depth == depth && r.bands as usize >= bands && !r.occluded(p) {
+                if let Some(w) = metric.weight_sphere(r.p, r.frame.n, r.radius, p, n) {
+                    weight += w;
+                    reach = reach.max(r.radius.min(r.geometric_radius) - (p - r.p).length());
+                }
+            }
+        };
+        self.index
+            .for_each_overlapping(p, 0.0, |i| visit(&self.records[i as usize]));
+        extra.iter().for_each(visit);
+        (weight, reach)
+    }
+
+    /// Bytes of records, coefficients and index.
+    pub fn memory_bytes(&self) -> usize {
+        self.records.len() * std::mem::size_of::<RadianceRecord>()
+            + self.data.len() * 4
+            + self.index.memory_bytes()
+    }
+
+    /// Record count per band count (index = bands).
+    pub fn records_per_bands(&self) -> [usize; 11] {
+        let mut out = [0; 11];
+        for r in &self.records {
+            out[r.bands as usize] += 1;
+        }
+        out
+    }
+}
+
+/// Coefficients `c` given in frame `from`, expressed in frame `to`: nothing
+/// when the frames agree, the exact z-rotation when only the tangents differ
+/// (flat surfaces), else z-rotations and the tabulated tilt; `None` beyond
+/// the tilt table's range.
+#[inline]
+pub fn rotate_into<const N2: usize>(
+    c: &RgbCoefficients<N2>,
+    from: &Frame,
+    to: &Frame,
+) -> Option<RgbCoefficients<N2>> {
+    const SAME: f32 = 1.0 - 1e-6;
+    if from.n.dot(to.n) > SAME {
+        let (x, y) = (from.t.dot(to.t), from.t.dot(to.b));
+        if x > SAME {
+            return Some(*c);
+        }
+        // A direction at azimuth φ in `from` is at φ + α in `to`.
+        let alpha = y.atan2(x);
+        let mut out = *c;
+        for ch in &mut out.channels {
+            crate::hsh::rotation::rotate_z(ch, alpha);
+        }
+        return Some(out);
+    }
+    Some(Rotation::new(rotation_between(from, to))?.apply_rgb(c))
+}
+
+/// What filling the cache cost.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct RadianceFillReport {
+    pub spacings: Vec<u32>,
+    pub pass_records: Vec<usize>,
+    pub pass_seconds: Vec<f64>,
+    pub merge_seconds: f64,
+    pub lookups: u64,
+    pub hits: u64,
+    pub gather_rays: u64,
+    pub neighbour_clamped: u64,
+    pub gradient_limited: u64,
+    /// Records created at covered sites whose slot probe found over-reach.
+    pub slot_records: u64,
+    pub counters: Counters,
+}
+
+/// Parameters of the fill that are not in [`RenderSettings`].
+pub struct FillContext<'a> {
+    pub scene: &'a Scene,
+    pub camera: &'a PerspectiveCamera,
+    pub settings: &'a RenderSettings,
+    pub params: PathParams,
+    pub materials: &'a [MaterialShading],
+    pub tables: &'a BoundaryTables,
+    /// BRDF samples followed from non-cached camera hits to place depth-2 records.
+    pub probes: u32,
+}
+
+struct Tile {
+    records: Vec<RadianceRecord>,
+    data: Vec<f32>,
+    counters: Counters,
+    lookups: u64,
+    hits: u64,
+    gather_rays: u64,
+    gradient_limited: u64,
+    slot_records: u64,
+}
+
+/// Overture passes at coarse-to-fine pixel spacing (see `overture.rs`).
+pub fn fill_radiance(ctx: &FillContext) -> (RadianceCache, RadianceFillReport) {
+    let settings = ctx.settings;
+    let c = &settings.cache;
+    let metric = Metric::new(c.metric, c.quality, c.max_angle_degrees);
+    let final_quality = c.quality * c.quality_adjustment;
+    let mut cache = RadianceCache {
+        use_gradients: c.use_gradients,
+        min_quality: final_quality,
+        ..RadianceCache::default()
+    };
+    let mut report = RadianceFillReport {
+        spacings: c.overture_spacings.clone(),
+        ..Default::default()
+    };
+    let tiles = super::overture::tiles(settings.width, settings.height);
+    let pool = super::overture::thread_pool(settings);
+    for (pass, &spacing) in c.overture_spacings.iter().enumerate() {
+        let start = Instant::now();
+        let spacing = spacing as usize;
+        let run_tile = |tile: &[usize; 4]| -> Tile {
+            let mut out = Tile {
+                records: Vec::new(),
+                data: Vec::new(),
+                counters: Counters::default(),
+                lookups: 0,
+                hits: 0,
+                gather_rays: 0,
+                gradient_limited: 0,
+                slot_records: 0,
+            };
+            let mut scratch = RadianceScratch::default();
+            for y in (tile[1]..tile[3]).filter(|y| y % spacing == 0) {
+                for x in (tile[0]..tile[2]).filter(|x| x % spacing == 0) {
+                    visit_pixel(ctx, &cache, &metric, (pass, x, y), &mut scratch, &mut out);
+                }
+            }
+            out
+        };
+        let outputs: Vec<Tile> = match &pool {
+            Some(pool) => pool.install(|| tiles.par_iter().map(run_tile).collect()),
+            None => tiles.par_iter().map(run_tile).collect(),
+        };
+        let merge_start = Instant::now();
+        let first_new = cache.records.len();
+        let mut created = 0;
+        for mut o in outputs {
+            created += o.records.len();
+            let shift = cache.data.len() as u32;
+            for r in &mut o.records {
+                r.offset += shift;
+            }
+            cache.records.extend(o.records);
+            cache.data.extend(o.data);
+            report.counters.merge(&o.counters);
+            report.lookups += o.lookups;
+            report.hits += o.hits;
+            report.gather_rays += o.gather_rays;
+            report.gradient_limited += o.gradient_limited;
+            report.slot_records += o.slot_records;
+        }
+        if c.neighbour_clamping {
+            let mut spheres: Vec<(Vec3, f32)> =
+                cache.records.iter().map(|r| (r.p, r.radius)).collect();
+            report.neighbour_clamped += neighbour_clamp_spheres(&mut spheres, first_new);
+            for (r, (_, radius)) in cache.records.iter_mut().zip(spheres) {
+                r.radius = radius;
+            }
+        }
+        cache.rebuild_index(final_quality);
+        report.merge_seconds += merge_start.elapsed().as_secs_f64();
+        report.pass_records.push(created);
+        report.pass_seconds.push(start.elapsed().as_secs_f64());
+    }
+    (cache, report)
+}
+
+/// Overture work at one pixel centre: the camera hit if it is cached, else up
+/// to `probes` BRDF-sampled depth-2 hits.
+fn visit_pixel(
+    ctx: &FillContext,
+    cache: &RadianceCache,
+    metric: &Metric,
+    (pass, x, y): (usize, usize, usize),
+    scratch: &mut RadianceScratch,
+    out: &mut Tile,
+) {
+    let scene = ctx.scene;
+    let ray = ctx
+        .camera
+        .generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+    out.counters.rays += 1;
+    let Some(hit) = scene.intersect(&ray) else {
+        return;
+    };
+    let material = &scene.materials[hit.material as usize];
+    let (frame, ng) = shading_frame(&hit, material.double_sided);
+    let pixel = (y * ctx.settings.width + x) as u32;
+    let footprint = pixel_footprint(ctx.camera, x, y, hit.p, ng);
+    let shading = &ctx.materials[hit.material as usize];
+    if shading.mode != ShadingMode::PathTraced {
+        let site = Site {
+            p: hit.p,
+            frame,
+            ng,
+            depth: 1,
+            bands: shading.bands,
+            footprint,
+            key: hash2(pass as u32, pixel),
+        };
+        visit_site(ctx, cache, metric, &site, (pass, x, y), scratch, out);
+        if shading.mode == ShadingMode::Table {
+            return;
+        }
+    }
+    if ctx.settings.max_depth < 3 {
+        return;
+    }
+    // Not cached here: follow BRDF samples to the surfaces it reflects.
+    let wo = frame.to_local(-ray.dir);
+    let brdf = material.brdf_at(&scene.textures, hit.uv);
+    // Angle of one pixel at the image centre (for the depth-2 footprint).
+    let pixel_angle = footprint / hit.t.max(1e-6);
+    for probe in 0..ctx.probes {
+        let mut sampler = Sampler::new(
+            ctx.settings.seed,
+            DOMAIN_PROBE,
+            hash2(pass as u32, pixel),
+            probe,
+        );
+        let u = sampler.next_4d();
+        let Some(bs) = brdf.sample(wo, u[2], Vec2::new(u[0], u[1])) else {
+            continue;
+        };
+        let r2 = crate::geometry::spawn_ray(hit.p, ng, frame.from_local(bs.wi));
+        out.counters.rays += 1;
+        let Some(h2) = scene.intersect(&r2) else {
+            continue;
+        };
+        let m2 = &scene.materials[h2.material as usize];
+        let s2 = &ctx.materials[h2.material as usize];
+        if s2.mode == ShadingMode::PathTraced {
+            continue;
+        }
+        let (f2, ng2) = shading_frame(&h2, m2.double_sided);
+        if f2.n.dot(r2.dir) >= 0.0 {
+            continue;
+        }
+        let site = Site {
+            p: h2.p,
+            frame: f2,
+            ng: ng2,
+            depth: 2,
+            bands: s2.bands,
+            footprint: pixel_angle * (hit.t + h2.t),
+            key: hash2(hash2(pass as u32, pixel), probe + 1),
+        };
+        visit_site(ctx, cache, metric, &site, (pass, x, y), scratch, out);
+    }
+}
+
+/// Rays of the overture's slot probe ([`slot_probe`]).
+pub const SLOT_PROBE_RAYS: u32 = 8;
+
+/// Whether geometry closer than 2·`reach` lies within 80° of the normal at a
+/// covered site: then the serving records over-reach (a record at p_k with
+/// R_k = ½ min distance cannot see such geometry from within R_k − d_k of
+/// the site by the triangle inequality, unless its gather missed a thin
+/// feature, e.g. the 1 cm slot between a light fixture and the ceiling), and
+/// the site gets its own record, which neighbour clamping then bounds the
+/// others by. Eight cosine-distributed probe rays, deterministic per site.
+fn slot_probe(ctx: &FillContext, site: &Site, reach: f32, counters: &mut Counters) -> bool {
+    if reach <= 0.0 {
+        return false;
+    }
+    let sin2_max = RADIUS_MAX_THETA_DEGREES.to_radians().sin().powi(2);
+    for k in 0..SLOT_PROBE_RAYS {
+        let mut sampler = Sampler::new(ctx.settings.seed, DOMAIN_SLOT, site.key, k);
+        let u = sampler.next_2d();
+        let sin2 = sin2_max * (k as f32 + u.x) / SLOT_PROBE_RAYS as f32;
+        let (sin_t, cos_t) = (sin2.sqrt(), (1.0 - sin2).sqrt());
+        let phi = std::f32::consts::TAU * u.y;
+        let local = Vec3::new(sin_t * phi.cos(), sin_t * phi.sin(), cos_t);
+        let mut ray = crate::geometry::spawn_ray(site.p, site.ng, site.frame.from_local(local));
+        ray.tmax = 2.0 * reach;
+        counters.shadow_rays += 1;
+        if ctx.scene.occluded(&ray) {
+            return true;
+        }
+    }
+    false
+}
+
+struct Site {
+    p: Vec3,
+    frame: Frame,
+    ng: Vec3,
+    depth: u8,
+    bands: usize,
+    footprint: f32,
+    key: u32,
+}
+
+/// Look up at a site; on a miss gather a record there.
+fn visit_site(
+    ctx: &FillContext,
+    cache: &RadianceCache,
+    metric: &Metric,
+    site: &Site,
+    (pass, x, y): (usize, usize, usize),
+    scratch: &mut RadianceScratch,
+    out: &mut Tile,
+) {
+    let (weight, reach) = cache.coverage(
+        site.p,
+        site.frame.n,
+        site.depth,
+        site.bands,
+        metric,
+        &out.records,
+    );
+    out.lookups += 1;
+    if weight > MIN_WEIGHT {
+        if !slot_probe(ctx, site, reach, &mut out.counters) {
+            out.hits += 1;
+            return;
+        }
+        out.slot_records += 1;
+    }
+    let c = &ctx.settings.cache;
+    let query = RadianceGatherQuery {
+        p: site.p,
+        frame: site.frame,
+        ng: site.ng,
+        depth: u32::from(site.depth),
+        seed: ctx.settings.seed,
+        key: site.key,
+    };
+    let record = crate::with_band_count!(site.bands, N2 => {
+        let g = gather_radiance::<N2>(ctx.scene, ctx.params, ctx.tables, &query, scratch, &mut out.counters);
+        let mut radius = if c.harmonic_radius { g.harmonic_distance } else { 0.5 * g.min_distance };
+        let geometric_radius = radius;
+        // Gradient limiting on the DC coefficient λ₀ of each channel.
+        if c.gradient_limiting {
+            for ch in 0..3 {
+                let l0 = g.coefficients.channels[ch].0[0];
+                let norm = Vec2::new(g.grad_t.channels[ch].0[0], g.grad_b.channels[ch].0[0]).length();
+                if norm > 0.0 && l0 / norm < radius {
+                    radius = (l0 / norm).max(0.0);
+                    out.gradient_limited += 1;
+                }
+            }
+        }
+        let (r_min, r_max) = (c.min_radius_pixels * site.footprint, c.max_radius_pixels * site.footprint);
+        let (mut gt, mut gb) = (g.grad_t, g.grad_b);
+        if radius < r_min {
+            let scale = (radius / r_min).max(0.0);
+            for ch in gt.channels.iter_mut().chain(gb.channels.iter_mut()) {
+                for v in &mut ch.0 {
+                    *v *= scale;
+                }
+            }
+            radius = r_min;
+        }
+        radius = radius.min(r_max) / glossy_radius_scale(site.bands);
+        let offset = out.data.len() as u32;
+        for block in [&g.coefficients, &gt, &gb] {
+            for ch in &block.channels {
+                out.data.extend_from_slice(&ch.0);
+            }
+        }
+        RadianceRecord {
+            p: site.p,
+            frame: site.frame,
+            radius,
+            geometric_radius,
+            pixel_footprint: site.footprint,
+            offset,
+            bands: site.bands as u8,
+            depth: site.depth,
+            pass: pass as u16,
+            pixel: [x as u16, y as u16],
+            horizon: g.horizon,
+        }
+    });
+    if let Some(r) = record {
+        out.gather_rays += (ctx.tables.theta_strata * ctx.tables.phi_strata) as u64;
+        out.records.push(r);
+    }
+}
+
+/// Count a lookup outcome.
+impl RadianceLookupCounters {
+    #[inline]
+    pub fn count(&self, hit: bool) {
+        self.lookups.fetch_add(1, Ordering::Relaxed);
+        if hit {
+            self.hits.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+}
+
+/// Shade a cached vertex: Σ λ_i f_i(wo), clamped at zero per channel; the
+/// bool is true when a channel was clamped.
+#[inline]
+pub fn shade_clamped<const N2: usize>(
+    table: &HshBrdfTable,
+    wo: Vec3,
+    incident: &RgbCoefficients<N2>,
+) -> (Rgb, bool) {
+    let l = table.shade::<N2>(wo, incident);
+    let clamped = l.min_element() < 0.0;
+    (l.max(Rgb::ZERO), clamped)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The flat-surface fast path equals the general rotation.
+    #[test]
+    fn fast_z_rotation_matches_general_rotation() {
+        let mut c = RgbCoefficients::<16>::default();
+        for (ch, channel) in c.channels.iter_mut().enumerate() {
+            for (i, v) in channel.0.iter_mut().enumerate() {
+                *v = ((i * 7 + ch * 3) % 11) as f32 * 0.1 - 0.4;
+            }
+        }
+        let from = Frame::from_normal(Vec3::new(0.3, -0.2, 0.93).normalize());
+        for angle in [0.3f32, 2.0, -1.2] {
+            let (s, co) = angle.sin_cos();
+            let to = Frame {
+                t: from.t * co + from.b * s,
+                b: -from.t * s + from.b * co,
+                n: from.n,
+            };
+            let fast = rotate_into(&c, &from, &to).unwrap();
+            let general = Rotation::new(rotation_between(&from, &to))
+                .unwrap()
+                .apply_rgb(&c);
+            for (a, b) in fast.channels.iter().zip(general.channels.iter()) {
+                for (x, y) in a.0.iter().zip(b.0.iter()) {
+                    assert!((x - y).abs() < 1e-5, "{x} vs {y} at angle {angle}");
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,419 @@
+//! Hemisphere gather of a radiance record: HSH coefficients of the incident
+//! indirect radiance and their translational gradients.
+//!
+//! # References
+//! - J. Křivánek, P. Gautron, K. Bouatouch, S. Pattanaik, "Improved Radiance
+//!   Gradient Computation", SCCG 2005: the Ward–Heckbert cell-boundary model
+//!   generalised from cos θ to any basis function.
+//! - G. J. Ward, P. S. Heckbert, "Irradiance Gradients", EGWR 1992.
+//!
+//! # Strata and projection
+//! The irradiance cache's M × N cosine-stratified cells (row j has sin²θ ∈
+//! [j/M, (j+1)/M), column k has φ ∈ [2πk/N, 2π(k+1)/N)), one ray per cell
+//! jittered uniformly in projected solid angle, and the *cell-constant*
+//! projection `λ_i = Σ_jk L_jk ∫_cell H_i dω` with exact cell integrals
+//! (ARCHITECTURE.md: "exact cell solid angles"). The weights are bounded up to
+//! the horizon (unlike H_i/pdf of cosine-weighted samples); for the cos θ
+//! combination that Lambertian shading reads, the estimate *is* the
+//! irradiance cache's π/(MN) Σ L (the same low variance); for other H_i it
+//! carries the cell-constant model's O(cell size) error, the same model the
+//! gradients use.
+//!
+//! # Translational gradient (cell-constant model)
+//! Moving the record by δ (local xy) moves a boundary of constant θ at θ_j by
+//! δθ = (δ·u(φ)) cos θ_j / r and one of constant φ at φ_k by
+//! δφ = (δ·v(φ_k)) / (r sin θ), with u = (cos φ, sin φ), v = (−sin φ, cos φ)
+//! and r the smaller hit distance of the two cells (the sign convention of
+//! [`super::gather`], checked there by finite differences). The solid angle
+//! swept, weighted by H_i on the boundary, times the radiance difference
+//! across it:
+//! `∇λ_i = Σ_k Σ_{j≥1} A_ijk (L_jk − L_{j−1,k}) / r
+//!       + Σ_k Σ_j B_ijk (L_jk − L_{j,k−1}) / r`, with
+//! `A_ijk = sin θ_j cos θ_j ∫_{φ_k}^{φ_k+1} H_i(θ_j, φ) u(φ) dφ` and
+//! `B_ijk = v(φ_k) ∫_{θ_j}^{θ_j+1} H_i(θ, φ_k) dθ`.
+//! With H_i → cos θ these are exactly the Ward–Heckbert irradiance terms of
+//! [`super::gather`] (tested). [`BoundaryTables`] holds A and B for one grid,
+//! integrated by Gauss–Legendre once per render.
+
+use glam::{Vec2, Vec3};
+
+use crate::color::Rgb;
+use crate::geometry::spawn_ray;
+use crate::hsh::quadrature::gauss_legendre;
+use crate::hsh::{RgbCoefficients, MAX_BANDS, MAX_COEFFICIENTS};
+use crate::math::{Frame, Sampler};
+use crate::scene::Scene;
+use crate::stats::Counters;
+
+use super::gather::{DOMAIN_GATHER, RADIUS_MAX_THETA_DEGREES};
+use crate::integrators::path::{trace_path, PathParams, PathState};
+
+/// Boundary integrals A (θ boundaries) and B (φ boundaries) of one M × N
+/// grid for all 100 basis functions (module doc), local xy vectors, and the
+/// cell integrals ∫_cell H_i dω.
+#[derive(Clone, Debug)]
+pub struct BoundaryTables {
+    pub theta_strata: usize,
+    pub phi_strata: usize,
+    /// `[j · N + k][i]` = ∫_cell H_i dω.
+    pub cells: Vec<[f32; MAX_COEFFICIENTS]>,
+    /// `[(j − 1) · N + k][i]` for j = 1..M−1.
+    pub theta: Vec<[Vec2; MAX_COEFFICIENTS]>,
+    /// `[j · N + k][i]`, boundary at φ_k between columns k−1 and k.
+    pub phi: Vec<[Vec2; MAX_COEFFICIENTS]>,
+}
+
+impl BoundaryTables {
+    /// Tables for edges `theta_edges` (M+1 values, θ increasing) and N equal
+    /// φ columns, with basis values from `basis(θ, φ, out)` (out has 100
+    /// entries; tests pass cos θ to recover Ward–Heckbert).
+    pub fn with_basis(
+        theta_edges: &[f64],
+        phi_strata: usize,
+        mut basis: impl FnMut(f64, f64, &mut [f64; MAX_COEFFICIENTS]),
+    ) -> BoundaryTables {
+        let m = theta_edges.len() - 1;
+        let n = phi_strata;
+        let rule = gauss_legendre(12);
+        let tau = std::f64::consts::TAU;
+        let mut h = [0.0f64; MAX_COEFFICIENTS];
+        let mut theta = Vec::with_capacity(m.saturating_sub(1) * n);
+        for &t in &theta_edges[1..m] {
+            let scale = t.sin() * t.cos();
+            for k in 0..n {
+                let (p0, p1) = (tau * k as f64 / n as f64, tau * (k + 1) as f64 / n as f64);
+                let mut acc = [[0.0f64; 2]; MAX_COEFFICIENTS];
+                for &(x, w) in &rule {
+                    let phi = p0 + 0.5 * (x + 1.0) * (p1 - p0);
+                    let w = 0.5 * w * (p1 - p0) * scale;
+                    basis(t, phi, &mut h);
+                    for (a, hi) in acc.iter_mut().zip(&h) {
+                        a[0] += w * hi * phi.cos();
+                        a[1] += w * hi * phi.sin();
+                    }
+                }
+                theta.push(acc.map(|a| Vec2::new(a[0] as f32, a[1] as f32)));
+            }
+        }
+        let mut phi = Vec::with_capacity(m * n);
+        for j in 0..m {
+            let (t0, t1) = (theta_edges[j], theta_edges[j + 1]);
+            for k in 0..n {
+                let pk = tau * k as f64 / n as f64;
+                let v = (-pk.sin(), pk.cos());
+                let mut acc = [0.0f64; MAX_COEFFICIENTS];
+                for &(x, w) in &rule {
+                    let t = t0 + 0.5 * (x + 1.0) * (t1 - t0);
+                    basis(t, pk, &mut h);
+                    for (a, hi) in acc.iter_mut().zip(&h) {
+                        *a += 0.5 * w * (t1 - t0) * hi;
+                    }
+                }
+                phi.push(acc.map(|a| Vec2::new((a * v.0) as f32, (a * v.1) as f32)));
+            }
+        }
+        let mut cells = Vec::with_capacity(m * n);
+        for j in 0..m {
+            let (t0, t1) = (theta_edges[j], theta_edges[j + 1]);
+            for k in 0..n {
+                let (p0, p1) = (tau * k as f64 / n as f64, tau * (k + 1) as f64 / n as f64);
+                let mut acc = [0.0f64; MAX_COEFFICIENTS];
+                for &(x, wx) in &rule {
+                    let t = t0 + 0.5 * (x + 1.0) * (t1 - t0);
+                    for &(y, wy) in &rule {
+                        let phi = p0 + 0.5 * (y + 1.0) * (p1 - p0);
+                        // dω = sin θ dθ dφ.
+                        let w = 0.25 * wx * wy * (t1 - t0) * (p1 - p0) * t.sin();
+                        basis(t, phi, &mut h);
+                        for (a, hi) in acc.iter_mut().zip(&h) {
+                            *a += w * hi;
+                        }
+                    }
+                }
+                cells.push(acc.map(|a| a as f32));
+            }
+        }
+        BoundaryTables {
+            theta_strata: m,
+            phi_strata: n,
+            cells,
+            theta,
+            phi,
+        }
+    }
+
+    /// Tables of the cosine-stratified M × N grid with the HSH basis.
+    pub fn hsh(theta_strata: usize, phi_strata: usize) -> BoundaryTables {
+        let edges: Vec<f64> = (0..=theta_strata)
+            .map(|j| {
+                (j as f64 / theta_strata as f64)
+                    .clamp(0.0, 1.0)
+                    .sqrt()
+                    .asin()
+            })
+            .collect();
+        BoundaryTables::with_basis(&edges, phi_strata, |t, p, out| {
+            let (s, c) = t.sin_cos();
+            crate::hsh::basis::eval_recurrence(MAX_BANDS, s * p.cos(), s * p.sin(), c, out);
+        })
+    }
+
+    /// ∇λ_i (local xy, per channel, leading `n2` coefficients) from
+    /// cell-constant radiance `radiance[j·N + k]` and hit distances.
+    pub fn gradient(
+        &self,
+        n2: usize,
+        radiance: &[Rgb],
+        distance: &[f32],
+        out: &mut [[Vec2; MAX_COEFFICIENTS]; 3],
+    ) {
+        let (m, n) = (self.theta_strata, self.phi_strata);
+        for o in out.iter_mut() {
+            o[..n2].fill(Vec2::ZERO);
+        }
+        let at = |j: usize, k: usize| j * n + k;
+        let mut add = |coefficients: &[Vec2; MAX_COEFFICIENTS], dl: Rgb, r: f32| {
+            if !r.is_finite() || dl == Rgb::ZERO {
+                return;
+            }
+            let dl = dl / r.max(1e-6);
+            for (ch, o) in out.iter_mut().enumerate() {
+                let d = dl[ch];
+                for (g, a) in o[..n2].iter_mut().zip(&coefficients[..n2]) {
+                    *g += d * *a;
+                }
+            }
+        };
+        for k in 0..n {
+            for j in 1..m {
+                let r = distance[at(j - 1, k)].min(distance[at(j, k)]);
+                add(
+                    &self.theta[(j - 1) * n + k],
+                    radiance[at(j, k)] - radiance[at(j - 1, k)],
+                    r,
+                );
+            }
+            let km = (k + n - 1) % n;
+            if km == k {
+                continue;
+            }
+            for j in 0..m {
+                let r = distance[at(j, km)].min(distance[at(j, k)]);
+                add(
+                    &self.phi[j * n + k],
+                    radiance[at(j, k)] - radiance[at(j, km)],
+                    r,
+                );
+            }
+        }
+    }
+}
+
+/// Where and how to gather a radiance record.
+#[derive(Clone, Copy, Debug)]
+pub struct RadianceGatherQuery {
+    pub p: Vec3,
+    pub frame: Frame,
+    /// Geometric normal on the frame's side (ray offsetting).
+    pub ng: Vec3,
+    /// Path depth of the vertex (1 = found by the camera ray).
+    pub depth: u32,
+    pub seed: u64,
+    /// Unique key of this record (its sampler streams).
+    pub key: u32,
+}
+
+/// A gathered record before radius clamping.
+#[derive(Clone, Debug)]
+pub struct RadianceGather<const N2: usize> {
+    pub coefficients: RgbCoefficients<N2>,
+    /// ∂λ/∂t and ∂λ/∂b per channel (local x and y of the record frame).
+    pub grad_t: RgbCoefficients<N2>,
+    pub grad_b: RgbCoefficients<N2>,
+    /// ½ of this is the validity radius (rays ≤ 80° from the normal).
+    pub min_distance: f32,
+    pub harmonic_distance: f32,
+    /// Per azimuth sector, the smallest tangent-plane distance t·sin θ of the
+    /// near-horizon rays (θ > [`HORIZON_THETA_DEGREES`]; those beyond 80° do
+    /// not bound the radius): an occluder beside the record (e.g. a light
+    /// fixture 1 cm below a ceiling) that a lookup must not reach past
+    /// ([`super::radiance::RadianceRecord::horizon`]). Queries past it lie
+    /// behind geometry, so the test never rejects a point the record could
+    /// see, except on concave surfaces that curve up into the test's band.
+    pub horizon: [f32; HORIZON_SECTORS],
+}
+
+/// Rays this far from the normal feed [`RadianceGather::horizon`].
+pub const HORIZON_THETA_DEGREES: f32 = 70.0;
+
+/// Azimuth sectors of [`RadianceGather::horizon`].
+pub const HORIZON_SECTORS: usize = 8;
+
+/// Sector of a local tangent-plane direction (x, y).
+#[inline]
+pub fn horizon_sector(x: f32, y: f32) -> usize {
+    let phi = y.atan2(x).rem_euclid(std::f32::consts::TAU);
+    ((phi * (HORIZON_SECTORS as f32 / std::f32::consts::TAU)) as usize).min(HORIZON_SECTORS - 1)
+}
+
+/// Per-thread buffers.
+#[derive(Default)]
+pub struct RadianceScratch {
+    radiance: Vec<Rgb>,
+    distance: Vec<f32>,
+}
+
+/// Trace the M × N gather rays (with full path continuation) and project.
+pub fn gather_radiance<const N2: usize>(
+    scene: &Scene,
+    params: PathParams,
+    tables: &BoundaryTables,
+    q: &RadianceGatherQuery,
+    scratch: &mut RadianceScratch,
+    counters: &mut Counters,
+) -> RadianceGather<N2> {
+    let (m, n) = (tables.theta_strata, tables.phi_strata);
+    scratch.radiance.clear();
+    scratch.distance.clear();
+    let cos_limit = RADIUS_MAX_THETA_DEGREES.to_radians().cos();
+    let (mut min_distance, mut inverse_sum, mut counted) = (f32::INFINITY, 0.0f64, 0u32);
+    let mut sums = RgbCoefficients::<N2>::default();
+    let mut horizon = [f32::INFINITY; HORIZON_SECTORS];
+    let cos_horizon = HORIZON_THETA_DEGREES.to_radians().cos();
+    for j in 0..m {
+        for k in 0..n {
+            let index = (j * n + k) as u32;
+            let mut sampler = Sampler::new(q.seed, DOMAIN_GATHER, q.key, index);
+            let u = sampler.next_2d();
+            let sin2 = (j as f32 + u.x) / m as f32;
+            let (sin_t, cos_t) = (sin2.sqrt(), (1.0 - sin2).max(0.0).sqrt());
+            let phi = std::f32::consts::TAU * (k as f32 + u.y) / n as f32;
+            let local = Vec3::new(sin_t * phi.cos(), sin_t * phi.sin(), cos_t);
+            let dir = q.frame.from_local(local).normalize();
+            let ray = spawn_ray(q.p, q.ng, dir);
+            let state = PathState {
+                beta: Rgb::ONE,
+                beta_emission: Rgb::ZERO,
+                prev_pdf: 0.0,
+                prev_p: q.p,
+                depth: q.depth + 1,
+            };
+            let (l, t) = trace_path(scene, params, ray, state, &mut sampler, counters, |_, _| {
+                None
+            });
+            let l = if l.is_finite() { l } else { Rgb::ZERO };
+            let h = &tables.cells[j * n + k];
+            for (ch, s) in sums.channels.iter_mut().enumerate() {
+                for (si, hi) in s.0.iter_mut().zip(h.iter()) {
+                    *si += l[ch] * hi;
+                }
+            }
+            scratch.radiance.push(l);
+            scratch.distance.push(t);
+            if local.z >= cos_limit && t.is_finite() {
+                min_distance = min_distance.min(t);
+                inverse_sum += 1.0 / f64::from(t.max(1e-6));
+                counted += 1;
+            }
+            if local.z < cos_horizon && t.is_finite() {
+                let sector = horizon_sector(local.x, local.y);
+                horizon[sector] = horizon[sector].min(t * sin_t);
+            }
+        }
+    }
+    let mut g = [[Vec2::ZERO; MAX_COEFFICIENTS]; 3];
+    tables.gradient(N2, &scratch.radiance, &scratch.distance, &mut g);
+    let mut grad_t = RgbCoefficients::<N2>::default();
+    let mut grad_b = RgbCoefficients::<N2>::default();
+    for ((gt, gb), gc) in grad_t
+        .channels
+        .iter_mut()
+        .zip(grad_b.channels.iter_mut())
+        .zip(&g)
+    {
+        for ((t, b), v) in gt.0.iter_mut().zip(gb.0.iter_mut()).zip(gc) {
+            (*t, *b) = (v.x, v.y);
+        }
+    }
+    RadianceGather {
+        coefficients: sums,
+        grad_t,
+        grad_b,
+        min_distance,
+        horizon,
+        harmonic_distance: if counted > 0 && inverse_sum > 0.0 {
+            (f64::from(counted) / inverse_sum) as f32
+        } else {
+            f32::INFINITY
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// With H → cos θ on the cosine-stratified grid the generalised boundary
+    /// terms must equal the Ward–Heckbert terms of `gather.rs` (its formula
+    /// restated here independently), for random cell radiance and distances.
+    #[test]
+    fn cos_basis_reduces_to_ward_heckbert() {
+        let (m, n) = (6usize, 10usize);
+        let edges: Vec<f64> = (0..=m)
+            .map(|j| ((j as f64 / m as f64).sqrt()).asin())
+            .collect();
+        let tables = BoundaryTables::with_basis(&edges, n, |t, _, out| {
+            out.fill(0.0);
+            out[0] = t.cos();
+        });
+        let mut state = 12345u32;
+        let mut rnd = || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 8) as f32 / (1u32 << 24) as f32
+        };
+        let radiance: Vec<Rgb> = (0..m * n).map(|_| Rgb::new(rnd(), rnd(), rnd())).collect();
+        let distance: Vec<f32> = (0..m * n).map(|_| 0.5 + 3.0 * rnd()).collect();
+        let mut g = [[Vec2::ZERO; MAX_COEFFICIENTS]; 3];
+        tables.gradient(1, &radiance, &distance, &mut g);
+
+        // Ward–Heckbert (Ward & Heckbert 1992; gather.rs), in f64.
+        let te = |j: usize| edges[j];
+        let pe = |k: usize| std::f64::consts::TAU * k as f64 / n as f64;
+        let mut wh = [[0.0f64; 2]; 3];
+        for k in 0..n {
+            let (p0, p1) = (pe(k), pe(k + 1));
+            let u_k = [p1.sin() - p0.sin(), p0.cos() - p1.cos()];
+            for j in 1..m {
+                let r = distance[(j - 1) * n + k].min(distance[j * n + k]) as f64;
+                let c = te(j).sin() * te(j).cos().powi(2) / r;
+                let dl = radiance[j * n + k] - radiance[(j - 1) * n + k];
+                for ch in 0..3 {
+                    wh[ch][0] += c * dl[ch] as f64 * u_k[0];
+                    wh[ch][1] += c * dl[ch] as f64 * u_k[1];
+                }
+            }
+            let km = (k + n - 1) % n;
+            let v_k = [-p0.sin(), p0.cos()];
+            for j in 0..m {
+                let r = distance[j * n + km].min(distance[j * n + k]) as f64;
+                let c = (te(j + 1).sin() - te(j).sin()) / r;
+                let dl = radiance[j * n + k] - radiance[j * n + km];
+                for ch in 0..3 {
+                    wh[ch][0] += c * dl[ch] as f64 * v_k[0];
+                    wh[ch][1] += c * dl[ch] as f64 * v_k[1];
+                }
+            }
+        }
+        for ch in 0..3 {
+            let (a, b) = (g[ch][0], wh[ch]);
+            let scale = b[0].abs().max(b[1].abs()).max(1e-3);
+            // f32 tables and sums: ~1e-6 relative; GL with 12 nodes is exact
+            // to 1e-12 for these smooth integrands.
+            assert!(
+                ((a.x as f64 - b[0]).abs() / scale) < 1e-4
+                    && ((a.y as f64 - b[1]).abs() / scale) < 1e-4,
+                "channel {ch}: generalised {a} vs Ward–Heckbert {b:?}"
+            );
+        }
+    }
+}

@@ -1,0 +1,342 @@
+//! The HSH radiance-cache integrator (`--integrator radiance-cache`):
+//! glossy and diffuse indirect light from interpolated, rotated HSH records
+//! shaded by one dot product with the pre-projected BRDF (Křivánek et al.,
+//! TVCG 2005); the machinery is in [`crate::cache::radiance`].
+//!
+//! Per pixel sample, at a vertex of depth d ∈ {1, 2} whose material is
+//! cached (its BRDF table meets the band tolerance, it is untextured):
+//! `L_o = Le + NEE(f_r) [MIS with the BRDF ray below] + max(0, Σ_i λ_i f_i(wo))`
+//! where λ are the interpolated records gathered at the same depth; the BRDF-
+//! sampled continuation only collects emission (MIS-weighted against NEE),
+//! since the cache holds the *indirect* incident radiance (gather rays skip
+//! the emission of the surfaces they hit first). Vertices that are not cached
+//! (sharp materials, textures, a cache miss, depth > 2) are path traced with
+//! BRDF importance sampling; their continuation reaches depth 2, where the
+//! depth-2 records placed by the overture's probes serve it.
+//!
+//! Bias: interpolation only — each record's gather has the depth budget of
+//! its vertex, so the cache converges to the path tracer as records densify.
+
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+use std::time::Instant;
+
+use super::path::{trace_path, PathParams, PathState, Split};
+use super::Integrator;
+use crate::brdf::hsh_table::{band_report, HshBrdfTable};
+use crate::cache::lambertian_part;
+use crate::cache::radiance::{
+    fill_radiance, irradiance, shade_clamped, FillContext, MaterialShading, RadianceCache,
+    RadianceFillReport, RadianceLookupCounters, ShadingMode,
+};
+use crate::cache::radiance_gather::BoundaryTables;
+use crate::cache::Metric;
+use crate::camera::PerspectiveCamera;
+use crate::color::Rgb;
+use crate::geometry::Ray;
+use crate::math::Sampler;
+use crate::render::{render, RenderOutput};
+use crate::scene::description::Material;
+use crate::scene::Scene;
+use crate::settings::RenderSettings;
+use crate::stats::Counters;
+
+/// Final-pass integrator reading a filled cache.
+pub struct RadianceCacheIntegrator<'a> {
+    pub cache: &'a RadianceCache,
+    pub materials: &'a [MaterialShading],
+    pub metric: Metric,
+    pub params: PathParams,
+    pub counters: &'a RadianceLookupCounters,
+}
+
+impl Integrator for RadianceCacheIntegrator<'_> {
+    fn li(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, counters: &mut Counters) -> Rgb {
+        let state = PathState::camera(ray.origin);
+        let (l, _) = trace_path(scene, self.params, ray, state, sampler, counters, |v, _| {
+            if v.depth > 2 {
+                return None;
+            }
+            let shading = &self.materials[v.hit.material as usize];
+            match shading.mode {
+                ShadingMode::PathTraced => None,
+                ShadingMode::LambertianSplit => {
+                    let (lambertian, exact) = lambertian_part(v.brdf, v.wo)?;
+                    let lambda =
+                        self.cache
+                            .lookup::<4>(v.hit.p, &v.frame, v.depth as u8, &self.metric);
+                    self.counters.count(lambda.is_some());
+                    Some(Split {
+                        radiance: lambertian * irradiance(&lambda?),
+                        lambertian,
+                        exact,
+                    })
+                }
+                ShadingMode::Table => {
+                    let table = shading.table.as_deref()?;
+                    let shaded = crate::with_band_count!(shading.bands, N2 => {
+                        self.cache
+                            .lookup::<N2>(v.hit.p, &v.frame, v.depth as u8, &self.metric)
+                            .map(|lambda| shade_clamped::<N2>(table, v.wo, &lambda))
+                    })
+                    .flatten();
+                    self.counters.count(shaded.is_some());
+                    let (radiance, clamped) = shaded?;
+                    if clamped {
+                        self.counters
+                            .negative_clamps
+                            .fetch_add(1, Ordering::Relaxed);
+                    }
+                    Some(Split {
+                        radiance,
+                        lambertian: Rgb::ZERO,
+                        exact: true,
+                    })
+                }
+            }
+        });
+        l
+    }
+}
+
+/// Whether a material's BRDF varies over the surface (then it is not cached:
+/// a table per texel is not built).
+fn is_textured(m: &Material) -> bool {
+    m.base_color_texture.is_some()
+        || m.metallic_roughness_texture.is_some()
+        || m.specular_texture.is_some()
+        || m.specular_color_texture.is_some()
+}
+
+/// Whether f_r is zero everywhere (checked on a fixed set of directions).
+fn is_black(brdf: &crate::brdf::AnyBrdf) -> bool {
+    let dirs =
+        [0.05f32, 0.3, 0.6, 0.9, 0.99].map(|z| glam::Vec3::new((1.0 - z * z).sqrt(), 0.0, z));
+    let flip = |v: glam::Vec3| glam::Vec3::new(-v.x, v.y, v.z);
+    dirs.iter().all(|&wo| {
+        dirs.iter()
+            .all(|&wi| brdf.eval(wo, wi) == Rgb::ZERO && brdf.eval(wo, flip(wi)) == Rgb::ZERO)
+    })
+}
+
+/// Per-material shading modes, tables and band counts: each untextured
+/// material's band report (16 θo nodes) gives the smallest band count within
+/// `tolerance` (or the forced `bands`), baked at that count →
+/// [`ShadingMode::Table`]; otherwise, if
+/// its BRDF has a Lambertian part (checked at normal incidence and 60°),
+/// [`ShadingMode::LambertianSplit`]; else path traced.
+pub fn material_shading(
+    scene: &Scene,
+    tolerance: f64,
+    forced_bands: Option<usize>,
+) -> Vec<MaterialShading> {
+    let mut out: Vec<MaterialShading> = Vec::with_capacity(scene.materials.len());
+    let mut baked: Vec<(crate::brdf::AnyBrdf, usize, Arc<HshBrdfTable>)> = Vec::new();
+    let max = crate::hsh::MAX_BANDS;
+    for m in &scene.materials {
+        let brdf = m.brdf_at(&scene.textures, glam::Vec2::ZERO);
+        if !is_textured(m) && is_black(&brdf) {
+            // f_r = 0 (e.g. an emitter's black base): nothing to cache.
+            out.push(MaterialShading::default());
+            continue;
+        }
+        let has_lambertian = [glam::Vec3::Z, glam::Vec3::new(0.866, 0.0, 0.5)]
+            .iter()
+            .all(|&wo| lambertian_part(&brdf, wo).is_some());
+        let split_or_path = |error: f64| MaterialShading {
+            mode: if has_lambertian {
+                ShadingMode::LambertianSplit
+            } else {
+                ShadingMode::PathTraced
+            },
+            table: None,
+            bands: if has_lambertian { 2 } else { 0 },
+            error,
+        };
+        if is_textured(m) {
+            out.push(split_or_path(f64::NAN));
+            continue;
+        }
+        // A BRDF-library binding brings its baked table (band choice made by
+        // the library at the entry's tolerance) or none (not cacheable).
+        if m.bound_brdf.is_some() && forced_bands.is_none() {
+            out.push(match &m.bound_table {
+                Some(t) => MaterialShading {
+                    mode: ShadingMode::Table,
+                    table: Some(t.clone()),
+                    bands: t.bands(),
+                    error: t.band_report(tolerance).error(t.bands()),
+                },
+                None => split_or_path(f64::NAN),
+            });
+            continue;
+        }
+        // Band choice from the coarse report, then one bake at that count.
+        let report = band_report(&brdf, tolerance);
+        out.push(match forced_bands.or(report.chosen) {
+            Some(n) => {
+                let n = n.clamp(2, max);
+                let table = match baked.iter().find(|(b, k, _)| *b == brdf && *k == n) {
+                    Some((_, _, t)) => t.clone(),
+                    None => {
+                        let t = Arc::new(HshBrdfTable::bake(&brdf, n));
+                        baked.push((brdf, n, t.clone()));
+                        t
+                    }
+                };
+                MaterialShading {
+                    mode: ShadingMode::Table,
+                    table: Some(table),
+                    bands: n,
+                    error: report.error(n),
+                }
+            }
+            None => split_or_path(report.error(max)),
+        });
+    }
+    out
+}
+
+/// What the radiance cache did during a render (stats JSON, debug view).
+#[derive(Debug)]
+pub struct RadianceCacheReport {
+    pub cache: RadianceCache,
+    pub fill: RadianceFillReport,
+    pub materials: Vec<(String, MaterialShadingSummary)>,
+    pub lookups: u64,
+    pub hits: u64,
+    pub negative_clamps: u64,
+    pub bake_seconds: f64,
+    pub overture_seconds: f64,
+    pub final_seconds: f64,
+}
+
+/// Per-material summary for the stats.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct MaterialShadingSummary {
+    pub mode: ShadingMode,
+    /// 0: path traced.
+    pub bands: usize,
+    pub projection_error: f64,
+}
+
+impl RadianceCacheReport {
+    pub fn to_json(&self) -> serde_json::Value {
+        let records = self.cache.records.len();
+        let lookups = self.lookups + self.fill.lookups;
+        let hits = self.hits + self.fill.hits;
+        let per_bands: serde_json::Map<String, serde_json::Value> = self
+            .cache
+            .records_per_bands()
+            .iter()
+            .enumerate()
+            .filter(|(_, &c)| c > 0)
+            .map(|(b, &c)| (b.to_string(), c.into()))
+            .collect();
+        let depth2 = self.cache.records.iter().filter(|r| r.depth == 2).count();
+        serde_json::json!({
+            "records": records,
+            "records_per_bands": per_bands,
+            "records_depth_2": depth2,
+            "gather_rays": self.fill.gather_rays,
+            "gather_rays_per_record": self.fill.gather_rays as f64 / records.max(1) as f64,
+            "overture_rays": self.fill.counters.rays,
+            "overture_shadow_rays": self.fill.counters.shadow_rays,
+            "lookups": lookups,
+            "lookup_hit_rate": hits as f64 / lookups.max(1) as f64,
+            "final_lookups": self.lookups,
+            "final_hit_rate": self.hits as f64 / self.lookups.max(1) as f64,
+            "negative_radiance_clamps": self.negative_clamps,
+            "overture_spacings": self.fill.spacings,
+            "records_per_pass": self.fill.pass_records,
+            "seconds_per_pass": self.fill.pass_seconds,
+            "seconds_merge": self.fill.merge_seconds,
+            "seconds_bake": self.bake_seconds,
+            "seconds_overture": self.overture_seconds,
+            "seconds_final_pass": self.final_seconds,
+            "neighbour_clamped": self.fill.neighbour_clamped,
+            "gradient_limited": self.fill.gradient_limited,
+            "slot_records": self.fill.slot_records,
+            "cache_memory_bytes": self.cache.memory_bytes(),
+            "materials": self.materials.iter().map(|(n, s)| serde_json::json!({
+                "name": n, "mode": s.mode, "bands": s.bands, "projection_error": s.projection_error
+            })).collect::<Vec<_>>(),
+        })
+    }
+}
+
+/// Bake tables, fill the cache, render the final pass.
+pub fn render_radiance_cache(
+    scene: &Scene,
+    camera: &PerspectiveCamera,
+    settings: &RenderSettings,
+    show_progress: bool,
+) -> (RenderOutput, RadianceCacheReport) {
+    let params = PathParams {
+        max_depth: settings.max_depth,
+        rr_depth: settings.rr_depth,
+    };
+    let rc = &settings.radiance;
+    let start = Instant::now();
+    let materials = material_shading(scene, rc.tolerance, rc.bands);
+    let tables = BoundaryTables::hsh(rc.gather_theta as usize, rc.gather_phi as usize);
+    let bake_seconds = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    let ctx = FillContext {
+        scene,
+        camera,
+        settings,
+        params,
+        materials: &materials,
+        tables: &tables,
+        probes: rc.probes,
+    };
+    let (cache, fill) = fill_radiance(&ctx);
+    let overture_seconds = start.elapsed().as_secs_f64();
+    let c = &settings.cache;
+    let counters = RadianceLookupCounters::default();
+    let integrator = RadianceCacheIntegrator {
+        cache: &cache,
+        materials: &materials,
+        metric: Metric::new(
+            c.metric,
+            c.quality * c.quality_adjustment,
+            c.max_angle_degrees,
+        ),
+        params,
+        counters: &counters,
+    };
+    let mut out = render(scene, camera, settings, &integrator, show_progress);
+    let final_seconds = out.seconds;
+    out.seconds += bake_seconds + overture_seconds;
+    let mut overture = fill.counters;
+    overture.samples = 0;
+    overture.camera_rays = 0;
+    out.counters.merge(&overture);
+    let report = RadianceCacheReport {
+        materials: scene
+            .materials
+            .iter()
+            .zip(&materials)
+            .map(|(m, s)| {
+                (
+                    m.name.clone(),
+                    MaterialShadingSummary {
+                        mode: s.mode,
+                        bands: s.bands,
+                        projection_error: s.error,
+                    },
+                )
+            })
+            .collect(),
+        fill,
+        lookups: counters.lookups.load(Ordering::Relaxed),
+        hits: counters.hits.load(Ordering::Relaxed),
+        negative_clamps: counters.negative_clamps.load(Ordering::Relaxed),
+        bake_seconds,
+        overture_seconds,
+        final_seconds,
+        cache,
+    };
+    (out, report)
+}

@@ -1,0 +1,305 @@
+//! `radcache validate`: the path tracer at increasing spp and the cache
+//! integrators at their defaults, each against a reference, and the
+//! **equal-error speed-up** of each cache (issue 6).
+//!
+//! Equal-error time: the path tracer's (seconds, relMSE) runs are
+//! interpolated piecewise linearly in log–log; below its smallest relMSE the
+//! last segment is extended with slope −1 (an unbiased estimator's relMSE
+//! falls as 1/time) and the result is flagged `extrapolated`. The speed-up is
+//! that time divided by the cache's time. All renders run in the same process,
+//! one after another, on the same threads.
+//!
+//! The reference is `--reference REF.exr` or a path-traced image at
+//! `--reference-spp` (default [`DEFAULT_REFERENCE_SPP`]); a noisy reference
+//! adds its own relMSE to every row (the path tracer's rows show it).
+
+use std::time::Instant;
+
+use serde_json::json;
+
+use crate::camera::PerspectiveCamera;
+use crate::compare::{compare, heatmap, Metrics};
+use crate::image_io::Image;
+use crate::integrators::{render_with, IntegratorKind};
+use crate::scene::Scene;
+use crate::settings::RenderSettings;
+
+/// Path-tracer spp of the comparison runs.
+pub const DEFAULT_PATH_SPP: [u32; 5] = [16, 32, 64, 128, 256];
+/// spp of the path-traced reference when none is given.
+pub const DEFAULT_REFERENCE_SPP: u32 = 2048;
+
+/// One render and its error.
+#[derive(Clone, Debug)]
+pub struct Run {
+    pub integrator: IntegratorKind,
+    pub spp: u32,
+    pub seconds: f64,
+    pub metrics: Metrics,
+    pub image: Image,
+}
+
+/// A cache run with its equal-error comparison.
+#[derive(Clone, Debug)]
+pub struct CacheRun {
+    pub run: Run,
+    /// Seconds the path tracer needs for the cache's relMSE.
+    pub path_seconds: f64,
+    pub speedup: f64,
+    pub extrapolated: bool,
+}
+
+/// Everything `validate` measured.
+#[derive(Clone, Debug)]
+pub struct Validation {
+    pub reference: Image,
+    pub reference_description: String,
+    pub reference_seconds: Option<f64>,
+    pub path: Vec<Run>,
+    pub caches: Vec<CacheRun>,
+}
+
+fn run(
+    scene: &Scene,
+    camera: &PerspectiveCamera,
+    settings: &RenderSettings,
+    reference: &Image,
+) -> Run {
+    let start = Instant::now();
+    let out = render_with(scene, camera, settings, false);
+    let seconds = start.elapsed().as_secs_f64();
+    let metrics = compare(&out.image, reference).expect("same size by construction");
+    Run {
+        integrator: settings.integrator,
+        spp: settings.spp,
+        seconds,
+        metrics,
+        image: out.image,
+    }
+}
+
+/// Time the path tracer needs for `relmse`, from its runs (module doc).
+pub fn equal_error_seconds(path: &[(f64, f64)], relmse: f64) -> Option<(f64, bool)> {
+    let mut pts: Vec<(f64, f64)> = path
+        .iter()
+        .filter(|(t, e)| *t > 0.0 && *e > 0.0)
+        .map(|&(t, e)| (t.ln(), e.ln()))
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    if pts.is_empty() || relmse <= 0.0 {
+        return None;
+    }
+    let target = relmse.ln();
+    for w in pts.windows(2) {
+        let ((t0, e0), (t1, e1)) = (w[0], w[1]);
+        if (e0 >= target && target >= e1) || (e1 >= target && target >= e0) {
+            let f = if e1 == e0 {
+                0.0
+            } else {
+                (target - e0) / (e1 - e0)
+            };
+            return Some(((t0 + f * (t1 - t0)).exp(), false));
+        }
+    }
+    let (t_last, e_last) = *pts.last().unwrap();
+    let (t_first, e_first) = pts[0];
+    if target < e_last {
+        // Slope −1 beyond the longest run.
+        Some(((t_last + (e_last - target)).exp(), true))
+    } else {
+        // Cheaper than the shortest run: slope −1 below it.
+        Some(((t_first - (target - e_first)).exp(), true))
+    }
+}
+
+/// Render the reference (unless given), the path tracer at `path_spp` and
+/// each cache integrator at `settings`' spp.
+pub fn validate(
+    scene: &Scene,
+    camera: &PerspectiveCamera,
+    settings: &RenderSettings,
+    reference: Option<(Image, String)>,
+    reference_spp: u32,
+    path_spp: &[u32],
+    caches: &[IntegratorKind],
+) -> Validation {
+    let (reference, reference_description, reference_seconds) = match reference {
+        Some((image, name)) => (image, name, None),
+        None => {
+            let s = RenderSettings {
+                integrator: IntegratorKind::Path,
+                spp: reference_spp,
+                // A different seed: the reference's noise is independent of the runs'.
+                seed: settings.seed.wrapping_add(0x5eed),
+                ..settings.clone()
+            };
+            let start = Instant::now();
+            let image = render_with(scene, camera, &s, false).image;
+            (
+                image,
+                format!("path tracer, {reference_spp} spp"),
+                Some(start.elapsed().as_secs_f64()),
+            )
+        }
+    };
+    let path: Vec<Run> = path_spp
+        .iter()
+        .map(|&spp| {
+            let s = RenderSettings {
+                integrator: IntegratorKind::Path,
+                spp,
+                ..settings.clone()
+            };
+            run(scene, camera, &s, &reference)
+        })
+        .collect();
+    let curve: Vec<(f64, f64)> = path.iter().map(|r| (r.seconds, r.metrics.relmse)).collect();
+    let caches = caches
+        .iter()
+        .map(|&kind| {
+            let s = RenderSettings {
+                integrator: kind,
+                ..settings.clone()
+            };
+            let run = run(scene, camera, &s, &reference);
+            let (path_seconds, extrapolated) =
+                equal_error_seconds(&curve, run.metrics.relmse).unwrap_or((f64::NAN, true));
+            CacheRun {
+                speedup: path_seconds / run.seconds,
+                path_seconds,
+                extrapolated,
+                run,
+            }
+        })
+        .collect();
+    Validation {
+        reference,
+        reference_description,
+        reference_seconds,
+        path,
+        caches,
+    }
+}
+
+impl Validation {
+    fn metrics_json(m: &Metrics) -> serde_json::Value {
+        json!({"relmse": m.relmse, "rmse": m.rmse, "flip": m.flip, "lum_ratio": m.lum_ratio})
+    }
+
+    /// One JSON object (the `--json` output).
+    pub fn to_json(&self) -> serde_json::Value {
+        json!({
+            "reference": self.reference_description,
+            "reference_seconds": self.reference_seconds,
+            "path": self.path.iter().map(|r| {
+                let mut v = Self::metrics_json(&r.metrics);
+                v["spp"] = json!(r.spp);
+                v["seconds"] = json!(r.seconds);
+                v
+            }).collect::<Vec<_>>(),
+            "caches": self.caches.iter().map(|c| {
+                let mut v = Self::metrics_json(&c.run.metrics);
+                v["integrator"] = json!(c.run.integrator.name());
+                v["spp"] = json!(c.run.spp);
+                v["seconds"] = json!(c.run.seconds);
+                v["path_seconds_at_equal_error"] = json!(c.path_seconds);
+                v["equal_error_speedup"] = json!(c.speedup);
+                v["extrapolated"] = json!(c.extrapolated);
+                v
+            }).collect::<Vec<_>>(),
+        })
+    }
+
+    /// Side-by-side PNG (RGB8, width, height): reference | path tracer at the
+    /// run closest in time to the first cache | that cache, above their FLIP
+    /// heat maps (reference row: blank).
+    pub fn side_by_side(&self, exposure: f32) -> Option<(usize, usize, Vec<u8>)> {
+        let reference = &self.reference;
+        let cache = self.caches.first()?;
+        let pt = self.path.iter().min_by(|a, b| {
+            (a.seconds.ln() - cache.run.seconds.ln())
+                .abs()
+                .total_cmp(&(b.seconds.ln() - cache.run.seconds.ln()).abs())
+        })?;
+        let (w, h) = (reference.width, reference.height);
+        let panels = [reference, &pt.image, &cache.run.image];
+        let mut maps: Vec<Vec<u8>> = vec![vec![0u8; 3 * w * h]];
+        for img in [&pt.image, &cache.run.image] {
+            maps.push(heatmap(img, reference).ok()?.2);
+        }
+        let tone: Vec<Vec<u8>> = panels.iter().map(|i| i.to_srgb8(exposure)).collect();
+        let (cols, gap) = (3usize, 4usize);
+        let (out_w, out_h) = (cols * w + (cols - 1) * gap, 2 * h + gap);
+        let mut out = vec![255u8; 3 * out_w * out_h];
+        for (row, images) in [&tone, &maps].iter().enumerate() {
+            for (col, img) in images.iter().enumerate() {
+                for y in 0..h {
+                    let dst = 3 * ((row * (h + gap) + y) * out_w + col * (w + gap));
+                    out[dst..dst + 3 * w].copy_from_slice(&img[3 * y * w..3 * (y + 1) * w]);
+                }
+            }
+        }
+        Some((out_w, out_h, out))
+    }
+}
+
+impl std::fmt::Display for Validation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "reference: {}", self.reference_description)?;
+        writeln!(
+            f,
+            "{:<18} {:>6} {:>9} {:>11} {:>9} {:>8}",
+            "integrator", "spp", "seconds", "relMSE", "RMSE", "FLIP"
+        )?;
+        let row = |f: &mut std::fmt::Formatter<'_>, r: &Run| {
+            writeln!(
+                f,
+                "{:<18} {:>6} {:>9.2} {:>11.3e} {:>9.5} {:>8.4}",
+                r.integrator.name(),
+                r.spp,
+                r.seconds,
+                r.metrics.relmse,
+                r.metrics.rmse,
+                r.metrics.flip.unwrap_or(f64::NAN)
+            )
+        };
+        for r in &self.path {
+            row(f, r)?;
+        }
+        for c in &self.caches {
+            row(f, &c.run)?;
+        }
+        for c in &self.caches {
+            writeln!(
+                f,
+                "{}: equal-error speed-up {:.2}x (path tracer needs {:.2} s{})",
+                c.run.integrator.name(),
+                c.speedup,
+                c.path_seconds,
+                if c.extrapolated {
+                    ", extrapolated with relMSE ∝ 1/time"
+                } else {
+                    ""
+                }
+            )?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equal_error_interpolates_and_extrapolates() {
+        // relMSE = 1/t exactly.
+        let curve = [(1.0, 1.0), (2.0, 0.5), (4.0, 0.25)];
+        let (t, x) = equal_error_seconds(&curve, 1.0 / 3.0).unwrap();
+        assert!((t - 3.0).abs() < 1e-9 && !x);
+        let (t, x) = equal_error_seconds(&curve, 0.1).unwrap();
+        assert!((t - 10.0).abs() < 1e-9 && x);
+        let (t, x) = equal_error_seconds(&curve, 2.0).unwrap();
+        assert!((t - 0.5).abs() < 1e-9 && x);
+    }
+}
