@@ -16,10 +16,11 @@
 //! [R_min, R_max] pixel-footprint clamp (gradients scaled when R is raised),
 //! neighbour clamping at merge. Then R is divided by the glossiness factor
 //! `s(n) = sqrt(n / 2)` ([`glossy_radius_scale`]): a glossy lobe resolves
-//! angular detail ~π/n of the incident field, whose translational change is
-//! ∝ n faster than the cos-weighted integral of a 2-band (diffuse) record;
-//! √n is the compromise measured on the scenes in `scenes/` (records grow
-//! as n, not n²). Only the distance term tightens: rotation is exact.
+//! angular detail ~π/n of the incident field, which changes faster under
+//! translation than the cos-weighted integral a 2-band (diffuse) record
+//! serves. √n (records grow ∝ n rather than n²) is a heuristic choice, not
+//! yet calibrated against measured interpolation error (known issue). Only
+//! the distance term tightens: rotation is exact.
 //!
 //! # Lookup (interpolation)
 //! A record k serves a query (p, frame, bands B, depth d) if it was gathered

@@ -106,11 +106,37 @@ fn rotation_figure<const N2: usize>() -> f64 {
     })
 }
 
+/// ns per shading lookup `Σ λ_i f_i(wo)` from a baked BRDF table: θo
+/// interpolation, the z-rotation by φo and the RGB dot product; plus the
+/// bake time (s, all threads) and table size (bytes) of that table.
+fn brdf_table_figures<const N2: usize>() -> Value {
+    use crate::brdf::hsh_table::HshBrdfTable;
+    use crate::brdf::{AnyBrdf, GgxConductor};
+    let brdf: AnyBrdf = GgxConductor::new(Rgb::new(0.9, 0.7, 0.3), 0.3).into();
+    let start = Instant::now();
+    let table = HshBrdfTable::bake(&brdf, Coefficients::<N2>::BANDS);
+    let bake_s = start.elapsed().as_secs_f64();
+    let mut incident = RgbCoefficients::<N2>::default();
+    for (c, channel) in incident.channels.iter_mut().enumerate() {
+        for (i, v) in channel.0.iter_mut().enumerate() {
+            *v = 1.0 / (1.0 + i as f32 + c as f32);
+        }
+    }
+    let dirs = directions();
+    let count = dirs.len();
+    let shade_ns = time_ns(20_000, |k| {
+        black_box(table.shade::<N2>(black_box(dirs[k % count]), black_box(&incident)));
+    });
+    json!({"shade_ns": shade_ns, "bake_s": bake_s, "table_bytes": table.size_bytes()})
+}
+
 /// Measure the HSH kernels; returns one JSON object of ns per call:
 /// `basis_eval_ns` (n = 6, 10; fast path and recurrence, f32 and f64),
 /// `projection_16x32_rgb_ns` (one gather of 512 strata, RGB, n = 6, 10),
 /// `rotation_rgb_ns` (one record, three channels: Rz + interpolated tilt + Rz,
-/// including its preparation from Euler angles), and the one-off
+/// including its preparation from Euler angles), `brdf_table_ggx_alpha_0_3`
+/// (shading ns per lookup incl. the z-rotation, bake seconds, table bytes,
+/// n = 6, 10), and the one-off
 /// `tilt_table_build_s` (all 91 tilts at 10 bands, all threads). Takes a few
 /// seconds.
 pub fn benchmark() -> Value {
@@ -134,6 +160,10 @@ pub fn benchmark() -> Value {
             "n10": rotation_figure::<100>(),
         },
         "tilt_table_build_s": build_s,
+        "brdf_table_ggx_alpha_0_3": {
+            "n6": brdf_table_figures::<36>(),
+            "n10": brdf_table_figures::<100>(),
+        },
         "threads": std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
         "method": "median of 7 timed batches, ns per call on one thread (table build: all threads)",
     })
