@@ -59,7 +59,7 @@ use crate::hsh::rotation::rotate_z;
 use crate::hsh::{RgbCoefficients, MAX_BANDS, MAX_COEFFICIENTS};
 
 /// Version of the `.hsh` file layout; bump on any change of layout or math.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 /// θo nodes of a table (ARCHITECTURE.md asks ≥ 32).
 pub const THETA_BINS: usize = 64;
 /// φo nodes of an anisotropic table.
@@ -262,7 +262,7 @@ fn phi_node(k: usize, bins: usize) -> f64 {
 /// coefficients per node and channel, ‖g‖² per node and channel.
 fn project_nodes(
     brdf: &AnyBrdf,
-    theta_bins: usize,
+    thetas: &[f64],
     phi_bins: usize,
     quadrature: Quadrature,
 ) -> Vec<([[f64; MAX_COEFFICIENTS]; 3], [f64; 3])> {
@@ -272,31 +272,39 @@ fn project_nodes(
         quadrature
     };
     let rule = Rule::new(q);
-    (0..theta_bins * phi_bins)
+    (0..thetas.len() * phi_bins)
         .into_par_iter()
         .map(|node| {
-            let (t, p) = (
-                theta_node(node / phi_bins, theta_bins),
-                phi_node(node % phi_bins, phi_bins),
-            );
+            let (t, p) = (thetas[node / phi_bins], phi_node(node % phi_bins, phi_bins));
             let wo = DVec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos()).as_vec3();
             project_at(brdf, wo, &rule)
         })
         .collect()
 }
 
-/// Relative L2 errors for 1..=10 bands from node projections (module doc).
+/// θo nodes and weights of the band-selection integral over cos θo dωo:
+/// Gauss–Legendre in s = cos²θo on [0, 1] (cos θo dωo = ½ ds dφ).
+fn error_nodes() -> (Vec<f64>, Vec<f64>) {
+    gauss_legendre(ERROR_THETA_NODES)
+        .into_iter()
+        .map(|(x, w)| ((0.5 * (x + 1.0)).sqrt().acos(), w))
+        .unzip()
+}
+
+/// θo nodes of the band-selection integral.
+const ERROR_THETA_NODES: usize = 16;
+
+/// Relative L2 errors for 1..=10 bands from node projections (module doc),
+/// θo node k weighted by `weights[k]`.
 fn truncation_errors(
     nodes: &[([[f64; MAX_COEFFICIENTS]; 3], [f64; 3])],
-    theta_bins: usize,
+    weights: &[f64],
     phi_bins: usize,
 ) -> [f64; MAX_BANDS] {
     let mut residual = [0.0f64; MAX_BANDS];
     let mut total = 0.0f64;
     for (node, (c, norm2)) in nodes.iter().enumerate() {
-        // Projected-solid-angle weight cos θo sin θo of the θo cell (midpoint).
-        let t = theta_node(node / phi_bins, theta_bins) + 0.25 * PI / theta_bins as f64;
-        let w = t.sin() * t.cos();
+        let w = weights[node / phi_bins];
         for ch in 0..3 {
             total += w * norm2[ch];
             let mut captured = 0.0;
@@ -341,11 +349,18 @@ pub fn truncation_errors_at(brdf: &AnyBrdf, wo: Vec3) -> [[f64; MAX_BANDS]; 3] {
 
 /// Truncation errors and the band choice for `brdf` at `tolerance`.
 pub fn band_report(brdf: &AnyBrdf, tolerance: f64) -> BandReport {
+    BandReport::from_errors(band_errors(brdf, QUADRATURE_DEFAULT), tolerance)
+}
+
+fn band_errors(brdf: &AnyBrdf, quadrature: Quadrature) -> [f64; MAX_BANDS] {
     let phi_bins = if is_isotropic(brdf) { 1 } else { PHI_BINS };
-    // A coarser θo grid suffices for the error integral.
-    let theta_bins = 16;
-    let nodes = project_nodes(brdf, theta_bins, phi_bins, QUADRATURE_DEFAULT);
-    BandReport::from_errors(truncation_errors(&nodes, theta_bins, phi_bins), tolerance)
+    let (thetas, weights) = error_nodes();
+    let nodes = project_nodes(brdf, &thetas, phi_bins, quadrature);
+    truncation_errors(&nodes, &weights, phi_bins)
+}
+
+fn table_thetas() -> Vec<f64> {
+    (0..THETA_BINS).map(|k| theta_node(k, THETA_BINS)).collect()
 }
 
 impl HshBrdfTable {
@@ -364,8 +379,8 @@ impl HshBrdfTable {
             "bands {bands} not in 1..=10"
         );
         let phi_bins = if is_isotropic(brdf) { 1 } else { PHI_BINS };
-        let nodes = project_nodes(brdf, THETA_BINS, phi_bins, quadrature);
-        let errors = truncation_errors(&nodes, THETA_BINS, phi_bins);
+        let nodes = project_nodes(brdf, &table_thetas(), phi_bins, quadrature);
+        let errors = band_errors(brdf, quadrature);
         let n2 = bands * bands;
         let mut data = Vec::with_capacity(nodes.len() * 3 * n2);
         for (c, _) in &nodes {
@@ -665,8 +680,9 @@ mod tests {
             AnyBrdf::from(GgxConductor::new(Rgb::splat(0.9), 0.3)),
             AnyBrdf::from(ModifiedPhong::new(Rgb::splat(0.2), Rgb::splat(0.7), 50.0)),
         ] {
-            let coarse = project_nodes(&b, 32, 1, QUADRATURE_DEFAULT);
-            let fine = project_nodes(&b, 32, 1, Quadrature { mu: 256, phi: 512 });
+            let thetas: Vec<f64> = (0..32).map(|k| theta_node(k, 32)).collect();
+            let coarse = project_nodes(&b, &thetas, 1, QUADRATURE_DEFAULT);
+            let fine = project_nodes(&b, &thetas, 1, Quadrature { mu: 256, phi: 512 });
             for (k, ((a, _), (c, n2))) in coarse.iter().zip(&fine).enumerate() {
                 for ch in 0..3 {
                     let diff: f64 = a[ch].iter().zip(&c[ch]).map(|(x, y)| (x - y).powi(2)).sum();
