@@ -304,6 +304,7 @@ fn neighbour_clamping_removes_planted_leak() {
             grad_t: g.grad_t,
             grad_r: g.grad_r,
             radius: 0.5 * g.min_distance,
+            geometric_radius: 0.5 * g.min_distance,
             pixel_footprint: 0.01,
             pixel: [0, 0],
             pass: 0,

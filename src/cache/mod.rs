@@ -59,7 +59,8 @@
 //! - Final-pass misses (rare after the quality adjustment) fall back to path
 //!   tracing the indirect light of that sample: unbiased, but noisy pixels.
 //! - The behind test is relaxed by 5 % of R for curved surfaces; thin features
-//!   missed by all gather rays are only caught by neighbour clamping.
+//!   missed by all gather rays are caught by the overture's slot probe and
+//!   neighbour clamping (`overture.rs`), not in the final pass.
 //! - Gather noise is frozen into the records: it shows as low-frequency blotches,
 //!   not as pixel noise, and does not average out with more spp.
 

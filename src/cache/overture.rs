@@ -19,6 +19,11 @@
 //!    R was raised to R_min, ∇_t is scaled by R/R_min (Křivánek et al. 2006);
 //! 4. at merge, neighbour clamping R_i ≤ R_j + ‖p_i − p_j‖ both ways, for all
 //!    pairs whose spheres overlap (R_j ≥ R_min, so step 3's bound survives).
+//!
+//! A covered pixel still gets a record when its slot probe ([`slot_probe`])
+//! finds geometry within the serving records' reach: thin gaps that no
+//! gather saw (e.g. a light fixture 1 cm below a ceiling) then get records of
+//! their own, and neighbour clamping bounds the records across the gap.
 
 use std::time::Instant;
 
@@ -54,6 +59,8 @@ pub struct FillReport {
     /// Radii shrunk by neighbour clamping, and by gradient limiting.
     pub neighbour_clamped: u64,
     pub gradient_limited: u64,
+    /// Records created at covered pixels whose slot probe found over-reach.
+    pub slot_records: u64,
     /// Rays and shadow rays of the overture (camera rays, gathers, continuations).
     pub counters: Counters,
 }
@@ -84,6 +91,50 @@ pub fn pixel_footprint(camera: &PerspectiveCamera, x: usize, y: usize, p: Vec3, 
             (p - c.origin).length() * c.dir.angle_between(a.dir)
         }
     }
+}
+
+/// Sampler domain of the overture's slot probes.
+pub const DOMAIN_SLOT: u32 = 0x736c_6f74;
+/// Rays of the overture's slot probe ([`slot_probe`]).
+pub const SLOT_PROBE_RAYS: u32 = 8;
+
+/// Whether geometry closer than 2·`reach` lies within 80° of the normal at a
+/// covered site (p, ng, frame): then the serving records over-reach (a record
+/// at p_k with R_k = ½ min distance cannot see such geometry from within
+/// R_k − d_k of the site by the triangle inequality, unless its gather missed
+/// a thin feature, e.g. the 1 cm slot between a light fixture and the
+/// ceiling), and the site gets its own record, which neighbour clamping then
+/// bounds the others by. Eight cosine-distributed probe rays, deterministic
+/// per (seed, key).
+pub fn slot_probe(
+    scene: &Scene,
+    (seed, key): (u64, u32),
+    (p, ng, frame): (Vec3, Vec3, &crate::math::Frame),
+    reach: f32,
+    counters: &mut Counters,
+) -> bool {
+    if reach <= 0.0 {
+        return false;
+    }
+    let sin2_max = super::gather::RADIUS_MAX_THETA_DEGREES
+        .to_radians()
+        .sin()
+        .powi(2);
+    for k in 0..SLOT_PROBE_RAYS {
+        let mut sampler = crate::math::Sampler::new(seed, DOMAIN_SLOT, key, k);
+        let u = sampler.next_2d();
+        let sin2 = sin2_max * (k as f32 + u.x) / SLOT_PROBE_RAYS as f32;
+        let (sin_t, cos_t) = (sin2.sqrt(), (1.0 - sin2).sqrt());
+        let phi = std::f32::consts::TAU * u.y;
+        let local = Vec3::new(sin_t * phi.cos(), sin_t * phi.sin(), cos_t);
+        let mut ray = crate::geometry::spawn_ray(p, ng, frame.from_local(local));
+        ray.tmax = 2.0 * reach;
+        counters.shadow_rays += 1;
+        if scene.occluded(&ray) {
+            return true;
+        }
+    }
+    false
 }
 
 /// The render's tiles as [x0, y0, x1, y1], row-major (the merge order).
@@ -118,6 +169,7 @@ struct TileOutput {
     hits: u64,
     gather_rays: u64,
     gradient_limited: u64,
+    slot_records: u64,
 }
 
 /// Fill the cache with the overture passes `settings.cache.overture_spacings`.
@@ -153,6 +205,7 @@ pub fn fill(
                 hits: 0,
                 gather_rays: 0,
                 gradient_limited: 0,
+                slot_records: 0,
             };
             let mut scratch = GatherScratch::default();
             for y in (tile[1]..tile[3]).filter(|y| y % spacing == 0) {
@@ -189,6 +242,7 @@ pub fn fill(
             report.hits += o.hits;
             report.gather_rays += o.gather_rays;
             report.gradient_limited += o.gradient_limited;
+            report.slot_records += o.slot_records;
         }
         if c.neighbour_clamping {
             report.neighbour_clamped += neighbour_clamp(&mut cache.records, first_new);
@@ -229,19 +283,37 @@ fn visit_pixel(
         return;
     }
 
-    // Lookup: merged records plus this tile's own, in creation order.
-    let (_, mut weight) = cache.accumulate(hit.p, frame.n, metric);
-    for r in &out.records {
-        weight += metric.weight(r, hit.p, frame.n).unwrap_or(0.0);
-    }
+    // Lookup: merged records plus this tile's own, in creation order, and
+    // the largest reach min(R_k, R_geom,k) − d_k of the serving records.
+    let (mut weight, mut reach) = (0.0f32, 0.0f32);
+    let mut visit = |r: &IrradianceRecord| {
+        if let Some(w) = metric.weight(r, hit.p, frame.n) {
+            weight += w;
+            reach = reach.max(r.radius.min(r.geometric_radius) - (hit.p - r.p).length());
+        }
+    };
+    cache
+        .index
+        .for_each_overlapping(hit.p, 0.0, |i| visit(&cache.records[i as usize]));
+    out.records.iter().for_each(&mut visit);
     out.lookups += 1;
+    let pixel = (y * settings.width + x) as u32;
     if weight > MIN_WEIGHT {
-        out.hits += 1;
-        return;
+        let key = hash2(pass as u32, pixel);
+        if !slot_probe(
+            scene,
+            (settings.seed, key),
+            (hit.p, ng, &frame),
+            reach,
+            &mut out.counters,
+        ) {
+            out.hits += 1;
+            return;
+        }
+        out.slot_records += 1;
     }
 
     // Gather a new record.
-    let pixel = (y * settings.width + x) as u32;
     let query = GatherQuery {
         p: hit.p,
         frame,
@@ -261,6 +333,7 @@ fn visit_pixel(
     } else {
         0.5 * g.min_distance
     };
+    let geometric_radius = radius;
     if c.gradient_limiting {
         for ch in 0..3 {
             let norm = g.grad_t[ch].length();
@@ -289,6 +362,7 @@ fn visit_pixel(
         grad_t,
         grad_r: g.grad_r,
         radius,
+        geometric_radius,
         pixel_footprint: footprint,
         pixel: [x as u16, y as u16],
         pass: pass as u16,

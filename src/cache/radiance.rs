@@ -52,7 +52,6 @@ use crate::scene::Scene;
 use crate::settings::RenderSettings;
 use crate::stats::Counters;
 
-use super::gather::RADIUS_MAX_THETA_DEGREES;
 use super::overture::{neighbour_clamp_spheres, pixel_footprint};
 use super::radiance_gather::{
     gather_radiance, horizon_sector, BoundaryTables, RadianceGatherQuery, RadianceScratch,
@@ -63,8 +62,6 @@ use crate::integrators::path::{shading_frame, PathParams};
 
 /// Sampler domain of the overture's depth-2 probe rays.
 pub const DOMAIN_PROBE: u32 = 0x7072_6f62;
-/// Sampler domain of the overture's slot probes.
-pub const DOMAIN_SLOT: u32 = 0x736c_6f74;
 
 /// Radius divisor for an n-band record (module doc).
 #[inline]
@@ -554,36 +551,15 @@ fn visit_pixel(
     }
 }
 
-/// Rays of the overture's slot probe ([`slot_probe`]).
-pub const SLOT_PROBE_RAYS: u32 = 8;
-
-/// Whether geometry closer than 2·`reach` lies within 80° of the normal at a
-/// covered site: then the serving records over-reach (a record at p_k with
-/// R_k = ½ min distance cannot see such geometry from within R_k − d_k of
-/// the site by the triangle inequality, unless its gather missed a thin
-/// feature, e.g. the 1 cm slot between a light fixture and the ceiling), and
-/// the site gets its own record, which neighbour clamping then bounds the
-/// others by. Eight cosine-distributed probe rays, deterministic per site.
+/// The overture's slot probe at a site ([`super::overture::slot_probe`]).
 fn slot_probe(ctx: &FillContext, site: &Site, reach: f32, counters: &mut Counters) -> bool {
-    if reach <= 0.0 {
-        return false;
-    }
-    let sin2_max = RADIUS_MAX_THETA_DEGREES.to_radians().sin().powi(2);
-    for k in 0..SLOT_PROBE_RAYS {
-        let mut sampler = Sampler::new(ctx.settings.seed, DOMAIN_SLOT, site.key, k);
-        let u = sampler.next_2d();
-        let sin2 = sin2_max * (k as f32 + u.x) / SLOT_PROBE_RAYS as f32;
-        let (sin_t, cos_t) = (sin2.sqrt(), (1.0 - sin2).sqrt());
-        let phi = std::f32::consts::TAU * u.y;
-        let local = Vec3::new(sin_t * phi.cos(), sin_t * phi.sin(), cos_t);
-        let mut ray = crate::geometry::spawn_ray(site.p, site.ng, site.frame.from_local(local));
-        ray.tmax = 2.0 * reach;
-        counters.shadow_rays += 1;
-        if ctx.scene.occluded(&ray) {
-            return true;
-        }
-    }
-    false
+    super::overture::slot_probe(
+        ctx.scene,
+        (ctx.settings.seed, site.key),
+        (site.p, site.ng, &site.frame),
+        reach,
+        counters,
+    )
 }
 
 struct Site {

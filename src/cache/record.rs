@@ -26,6 +26,8 @@ pub struct IrradianceRecord {
     pub grad_r: [Vec3; 3],
     /// Validity radius R (world units) after all clamps.
     pub radius: f32,
+    /// ½ min hit distance of the gather before clamps (the slot probe's bound).
+    pub geometric_radius: f32,
     /// World size of one pixel at the record (for the [R_min, R_max] clamp and
     /// the debug view).
     pub pixel_footprint: f32,

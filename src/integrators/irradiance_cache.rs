@@ -95,6 +95,7 @@ impl CacheReport {
             "seconds_final_pass": self.final_seconds,
             "neighbour_clamped": self.fill.neighbour_clamped,
             "gradient_limited": self.fill.gradient_limited,
+            "slot_records": self.fill.slot_records,
             "cache_memory_bytes": self.cache.memory_bytes(),
             "record_bytes": std::mem::size_of::<crate::cache::IrradianceRecord>(),
         })
