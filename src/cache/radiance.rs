@@ -350,22 +350,8 @@ pub fn rotate_into<const N2: usize>(
     Some(Rotation::new(rotation_between(from, to))?.apply_rgb(c))
 }
 
-/// What filling the cache cost.
-#[derive(Clone, Debug, Default, serde::Serialize)]
-pub struct RadianceFillReport {
-    pub spacings: Vec<u32>,
-    pub pass_records: Vec<usize>,
-    pub pass_seconds: Vec<f64>,
-    pub merge_seconds: f64,
-    pub lookups: u64,
-    pub hits: u64,
-    pub gather_rays: u64,
-    pub neighbour_clamped: u64,
-    pub gradient_limited: u64,
-    /// Records created at covered sites whose slot probe found over-reach.
-    pub slot_records: u64,
-    pub counters: Counters,
-}
+/// What filling the cache cost: the irradiance cache's report (same fields).
+pub type RadianceFillReport = super::overture::FillReport;
 
 /// Parameters of the fill that are not in [`RenderSettings`].
 pub struct FillContext<'a> {
