@@ -195,6 +195,9 @@ pub struct RenderOptions {
     /// Radiance cache: relative L2 projection error a material's band count must meet.
     #[arg(long, default_value_t = settings::DEFAULT_RADIANCE_TOLERANCE)]
     pub tolerance: f64,
+    /// Radiance cache: how records are rotated into a tilted query frame.
+    #[arg(long, value_enum, default_value_t = settings::RotationMode::Exact)]
+    pub rotation: settings::RotationMode,
     /// BRDF library and data folders: the global `--brdfs` / `--data`, filled in by `commands::run`.
     #[arg(skip)]
     pub library: crate::scene::LibraryLocation,

@@ -112,6 +112,7 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
         radiance: crate::settings::RadianceSettings {
             bands: options.bands,
             tolerance: options.tolerance,
+            rotation: options.rotation,
             ..crate::settings::RadianceSettings::default()
         },
         ..RenderSettings::default()

@@ -64,6 +64,20 @@ pub const DEFAULT_RADIANCE_TOLERANCE: f64 = 0.05;
 /// depth-2 records on the surfaces it reflects.
 pub const DEFAULT_RADIANCE_PROBES: u32 = 4;
 
+/// How the radiance cache brings a record's coefficients into a query frame
+/// whose normal differs (`cache/radiance.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RotationMode {
+    /// Exact z-rotations and the tabulated tilt operator (radiance below the
+    /// record's horizon taken as zero).
+    #[default]
+    Exact,
+    /// First-order update with the record's rotational gradients, then the
+    /// exact z-rotation (radiance continued across the horizon).
+    Gradient,
+}
+
 /// Radiance-cache parameters (defaults above).
 #[derive(Clone, Debug, PartialEq)]
 pub struct RadianceSettings {
@@ -73,6 +87,7 @@ pub struct RadianceSettings {
     /// Force every untextured material to this band count (2..=10).
     pub bands: Option<usize>,
     pub probes: u32,
+    pub rotation: RotationMode,
 }
 
 impl Default for RadianceSettings {
@@ -83,6 +98,7 @@ impl Default for RadianceSettings {
             tolerance: DEFAULT_RADIANCE_TOLERANCE,
             bands: None,
             probes: DEFAULT_RADIANCE_PROBES,
+            rotation: RotationMode::Exact,
         }
     }
 }

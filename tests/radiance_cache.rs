@@ -10,7 +10,7 @@ use std::path::Path;
 use glam::{Quat, Vec3};
 use radcache::brdf::hsh_table::HshBrdfTable;
 use radcache::brdf::{AnyBrdf, GgxConductor, ModifiedPhong};
-use radcache::cache::radiance::rotate_into;
+use radcache::cache::radiance::{rotate_into, rotate_into_first_order};
 use radcache::cache::radiance_gather::{
     gather_radiance, BoundaryTables, RadianceGather, RadianceGatherQuery, RadianceScratch,
 };
@@ -167,6 +167,80 @@ fn tilted_lookup_matches_gather_in_that_frame() {
                 "axis {axis} wo {wo}: rotated {a} vs gathered {b}"
             );
         }
+    }
+}
+
+/// Mean over 4 jitter keys of one gathered quantity (6 bands, 48 × 144).
+fn mean_gather(
+    scene: &Scene,
+    tables: &BoundaryTables,
+    p: Vec3,
+    frame: Frame,
+    pick: impl Fn(&RadianceGather<N2>) -> RgbCoefficients<N2>,
+) -> RgbCoefficients<N2> {
+    let mut acc = RgbCoefficients::<N2>::default();
+    for k in 1..=4u32 {
+        let g = pick(&gather6(scene, tables, p, frame, k));
+        for (a, c) in acc.channels.iter_mut().zip(g.channels.iter()) {
+            for (x, y) in a.0.iter_mut().zip(c.0.iter()) {
+                *x += 0.25 * y;
+            }
+        }
+    }
+    acc
+}
+
+fn distance(a: &RgbCoefficients<N2>, b: &RgbCoefficients<N2>) -> f64 {
+    let mut d = 0.0f64;
+    for (x, y) in a.channels.iter().zip(b.channels.iter()) {
+        for (x, y) in x.0.iter().zip(y.0.iter()) {
+            d += f64::from(x - y).powi(2);
+        }
+    }
+    d.sqrt()
+}
+
+/// `--rotation gradient`: the first-order update with the record's
+/// rotational gradients (cell-constant edge model) against a record
+/// gathered in the tilted frame. If the gradients are right the residual is
+/// second order in the tilt β (plus the gradients' O(β) discretization
+/// error, ~10 % of the change at 6 bands on 48 × 144 cells, see
+/// radiance_gather.rs): it must remove most of the zeroth-order change
+/// (residual ≤ ½ of ‖Λ(F2) − Λ(F1)‖ at 8°) and shrink faster than
+/// linearly when β halves (ratio ≤ 0.4; linear would be 0.5, quadratic
+/// 0.25). A wrong sign or scale fails both.
+#[test]
+fn first_order_rotation_error_is_second_order() {
+    let scene = scenes::occluder_scene();
+    let tables = BoundaryTables::hsh(48, 144);
+    let p = Vec3::new(0.2, 0.0, 0.1);
+    let f1 = Frame::from_normal(Vec3::Y);
+    let l1 = mean_gather(&scene, &tables, p, f1, |g| g.coefficients);
+    let rx = mean_gather(&scene, &tables, p, f1, |g| g.rot_x);
+    let ry = mean_gather(&scene, &tables, p, f1, |g| g.rot_y);
+    let zero = RgbCoefficients::<N2>::default();
+    for axis in [Vec3::X, Vec3::new(1.0, 0.0, -2.0).normalize()] {
+        let mut residuals = Vec::new();
+        for angle in [8f32, 4.0] {
+            let f2 = Frame::from_normal(Quat::from_axis_angle(axis, angle.to_radians()) * Vec3::Y);
+            let direct = mean_gather(&scene, &tables, p, f2, |g| g.coefficients);
+            let first = rotate_into_first_order(&l1, &rx, &ry, &f1, &f2).expect("within 45°");
+            let zeroth = rotate_into_first_order(&l1, &zero, &zero, &f1, &f2).expect("within 45°");
+            let (r1, r0) = (distance(&first, &direct), distance(&zeroth, &direct));
+            eprintln!("axis {axis} {angle}°: first-order residual {r1:.4}, zeroth {r0:.4}");
+            assert!(r0 > 0.05, "degenerate test: the tilt changes nothing");
+            if angle == 8.0 {
+                assert!(
+                    r1 < 0.5 * r0,
+                    "axis {axis}: first order {r1} vs zeroth {r0}"
+                );
+            }
+            residuals.push(r1);
+        }
+        assert!(
+            residuals[1] < 0.4 * residuals[0],
+            "axis {axis}: residual not second order: {residuals:?}"
+        );
     }
 }
 

@@ -49,7 +49,7 @@ use crate::hsh::{rotation_between, RgbCoefficients, Rotation};
 use crate::math::sampler::hash2;
 use crate::math::{Frame, Sampler};
 use crate::scene::Scene;
-use crate::settings::RenderSettings;
+use crate::settings::{RenderSettings, RotationMode};
 use crate::stats::Counters;
 
 use super::overture::{neighbour_clamp_spheres, pixel_footprint};
@@ -125,7 +125,8 @@ pub struct RadianceRecord {
     /// bound ([`slot_probe`]).
     pub geometric_radius: f32,
     pub pixel_footprint: f32,
-    /// Offset of the record's 9·bands² floats in the arena.
+    /// Offset of the record's 9·bands² (15·bands² with rotational
+    /// gradients) floats in the arena.
     pub offset: u32,
     pub bands: u8,
     /// Path depth the record was gathered at (1 = camera-ray hit).
@@ -168,6 +169,9 @@ pub struct RadianceCache {
     pub index: SphereIndex,
     pub min_quality: f32,
     pub use_gradients: bool,
+    /// Exact rotation or the first-order rotational-gradient update; with
+    /// `Gradient` each record also stores ∂Λ/∂θ_x and ∂Λ/∂θ_y.
+    pub rotation: RotationMode,
 }
 
 /// Lookup counters (sums commute: totals do not depend on the thread count).
@@ -190,22 +194,31 @@ impl RadianceCache {
         );
     }
 
+    /// Floats per record per band² in the arena: Λ, ∂Λ/∂t, ∂Λ/∂b (× 3
+    /// channels), plus ∂Λ/∂θ_x, ∂Λ/∂θ_y in gradient rotation mode.
+    #[inline]
+    pub fn blocks(rotation: RotationMode) -> usize {
+        match rotation {
+            RotationMode::Exact => 9,
+            RotationMode::Gradient => 15,
+        }
+    }
+
     /// Extrapolated, truncated and rotated coefficients of record `r` in the
     /// query frame; `None` beyond the tilt table.
     #[inline]
     fn record_in_frame<const N2: usize>(
-        data: &[f32],
+        &self,
         r: &RadianceRecord,
         p: Vec3,
         frame: &Frame,
-        use_gradients: bool,
     ) -> Option<RgbCoefficients<N2>> {
         let rn2 = r.n2();
         debug_assert!(N2 <= rn2);
         let base = r.offset as usize;
-        let block = &data[base..base + 9 * rn2];
+        let block = &self.data[base..base + Self::blocks(self.rotation) * rn2];
         let dp = p - r.p;
-        let (dx, dy) = if use_gradients {
+        let (dx, dy) = if self.use_gradients {
             (dp.dot(r.frame.t), dp.dot(r.frame.b))
         } else {
             (0.0, 0.0)
@@ -219,7 +232,24 @@ impl RadianceCache {
                 out.0[i] = l[i] + dx * gt[i] + dy * gb[i];
             }
         }
-        rotate_into(&c, &r.frame, frame)
+        match self.rotation {
+            RotationMode::Exact => rotate_into(&c, &r.frame, frame),
+            RotationMode::Gradient => {
+                let (mut rx, mut ry) = (
+                    RgbCoefficients::<N2>::default(),
+                    RgbCoefficients::<N2>::default(),
+                );
+                for ch in 0..3 {
+                    rx.channels[ch]
+                        .0
+                        .copy_from_slice(&block[(9 + ch) * rn2..(9 + ch) * rn2 + N2]);
+                    ry.channels[ch]
+                        .0
+                        .copy_from_slice(&block[(12 + ch) * rn2..(12 + ch) * rn2 + N2]);
+                }
+                rotate_into_first_order(&c, &rx, &ry, &r.frame, frame)
+            }
+        }
     }
 
     /// Σ w_k Λ_k (query frame) and Σ w_k over the records valid at the query.
@@ -241,9 +271,7 @@ impl RadianceCache {
             let Some(w) = metric.weight_sphere(r.p, r.frame.n, r.radius, p, frame.n) else {
                 return;
             };
-            if let Some(c) =
-                Self::record_in_frame::<N2>(&self.data, r, p, frame, self.use_gradients)
-            {
+            if let Some(c) = self.record_in_frame::<N2>(r, p, frame) {
                 for (s, c) in sum.channels.iter_mut().zip(c.channels.iter()) {
                     for (s, c) in s.0.iter_mut().zip(c.0.iter()) {
                         *s += w * c;
@@ -350,6 +378,57 @@ pub fn rotate_into<const N2: usize>(
     Some(Rotation::new(rotation_between(from, to))?.apply_rgb(c))
 }
 
+/// `rotate_into` to first order in the tilt (`--rotation gradient`): with
+/// θ = β·(n_from × n_to)/sin β in `from`'s local xy (the minimal rotation
+/// taking n_from to n_to), `c + θ_x ∂c/∂θ_x + θ_y ∂c/∂θ_y` is the record in
+/// the tilted frame (radiance_gather.rs, "Rotational gradient"); the exact
+/// z-rotation then turns the tilted tangent onto `to.t`. `None` beyond the
+/// tilt table's β_max, as for the exact rotation.
+#[inline]
+pub fn rotate_into_first_order<const N2: usize>(
+    c: &RgbCoefficients<N2>,
+    rot_x: &RgbCoefficients<N2>,
+    rot_y: &RgbCoefficients<N2>,
+    from: &Frame,
+    to: &Frame,
+) -> Option<RgbCoefficients<N2>> {
+    let n = Vec3::new(to.n.dot(from.t), to.n.dot(from.b), to.n.dot(from.n));
+    let sin_beta = n.x.hypot(n.y);
+    let beta = sin_beta.atan2(n.z);
+    if beta > crate::hsh::rotation::TILT_MAX_DEG.to_radians() as f32 + 1e-6 {
+        return None;
+    }
+    // e_z × n = (−n_y, n_x, 0); β / sin β → 1 as β → 0.
+    let scale = if sin_beta > 1e-7 {
+        beta / sin_beta
+    } else {
+        1.0
+    };
+    let (tx, ty) = (-n.y * scale, n.x * scale);
+    let mut out = *c;
+    for ((o, gx), gy) in out
+        .channels
+        .iter_mut()
+        .zip(rot_x.channels.iter())
+        .zip(rot_y.channels.iter())
+    {
+        for ((o, x), y) in o.0.iter_mut().zip(gx.0.iter()).zip(gy.0.iter()) {
+            *o += tx * x + ty * y;
+        }
+    }
+    let tangent = glam::Quat::from_rotation_arc(from.n, to.n) * from.t;
+    let (x, y) = (tangent.dot(to.t), tangent.dot(to.b));
+    const SAME: f32 = 1.0 - 1e-6;
+    if x <= SAME {
+        // A direction at azimuth φ in the tilted frame is at φ + α in `to`.
+        let alpha = y.atan2(x);
+        for ch in &mut out.channels {
+            crate::hsh::rotation::rotate_z(ch, alpha);
+        }
+    }
+    Some(out)
+}
+
 /// What filling the cache cost: the irradiance cache's report (same fields).
 pub type RadianceFillReport = super::overture::FillReport;
 
@@ -384,6 +463,7 @@ pub fn fill_radiance(ctx: &FillContext) -> (RadianceCache, RadianceFillReport) {
     let final_quality = c.quality * c.quality_adjustment;
     let mut cache = RadianceCache {
         use_gradients: c.use_gradients,
+        rotation: settings.radiance.rotation,
         min_quality: final_quality,
         ..RadianceCache::default()
     };
@@ -621,7 +701,8 @@ fn visit_site(
         }
         radius = radius.min(r_max) / glossy_radius_scale(site.bands);
         let offset = out.data.len() as u32;
-        for block in [&g.coefficients, &gt, &gb] {
+        let blocks = [&g.coefficients, &gt, &gb, &g.rot_x, &g.rot_y];
+        for block in &blocks[..RadianceCache::blocks(cache.rotation) / 3] {
             for ch in &block.channels {
                 out.data.extend_from_slice(&ch.0);
             }

@@ -34,6 +34,29 @@
 //! With H_i → cos θ these are exactly the Ward–Heckbert irradiance terms of
 //! [`super::gather`] (tested). [`BoundaryTables`] holds A and B for one grid,
 //! integrated by Gauss–Legendre once per render.
+//!
+//! # Rotational gradient (cell-constant model)
+//! Tilting the record frame by a small rotation θ·a (a ⊥ n, record-local;
+//! the frame's axes turn by R = exp(θ[a]×)) changes
+//! `λ_i(θ) = ∫_{(R⁻¹ω)_z > 0} L(ω) H_i(R⁻¹ω) dω` by an interior term
+//! `∫ L ∇H_i·v dω`, v = −a × ω, and a horizon term (the hemisphere gains
+//! directions on one side and loses them on the other). For cell-constant L
+//! the divergence theorem (v is a rotation field, div v = 0) turns each
+//! cell's `∫_cell ∇H_i·v dω` into edge integrals of H_i, and the horizon
+//! edges cancel the horizon term exactly (radiance taken continuous across
+//! the horizon, the bottom row extended), leaving a sum over interior edges
+//! like the translational one, without 1/r:
+//! `∂λ_i/∂θ_a = Σ_k Σ_{j≥1} a·C_ijk (L_{j−1,k} − L_jk)
+//!            + Σ_k Σ_j a·D_ijk (L_{j,k−1} − L_jk)`, with
+//! `C_ijk = sin θ_j ∫_{φ_k}^{φ_k+1} H_i(θ_j, φ) (sin φ, −cos φ) dφ`
+//! (v·e_θ = a_x sin φ − a_y cos φ) and
+//! `D_ijk = (cos φ_k, sin φ_k) ∫_{θ_j}^{θ_j+1} H_i(θ, φ_k) cos θ dθ`
+//! (v·e_φ = cos θ (a_x cos φ + a_y sin φ)). With H_i → cos θ this is the
+//! irradiance cache's rotational gradient Σ L_jk ∫_cell (n × ω) dω
+//! (tested); against finite differences of exactly projected smooth
+//! radiance it converges like the cell size (tested). These are the
+//! first-order alternative to the exact rotation (`--rotation gradient`,
+//! [`super::radiance`]).
 
 use glam::{Vec2, Vec3};
 
@@ -61,6 +84,15 @@ pub struct BoundaryTables {
     pub theta: Vec<[Vec2; MAX_COEFFICIENTS]>,
     /// `[j · N + k][i]`, boundary at φ_k between columns k−1 and k.
     pub phi: Vec<[Vec2; MAX_COEFFICIENTS]>,
+    /// Rotational C (θ boundaries), indexed as `theta`.
+    pub theta_rot: Vec<[Vec2; MAX_COEFFICIENTS]>,
+    /// Rotational D (φ boundaries), indexed as `phi`.
+    pub phi_rot: Vec<[Vec2; MAX_COEFFICIENTS]>,
+    /// Horizon edge E of column k: `∫_{φ_k}^{φ_k+1} H_i(π/2, φ) (−sin φ, cos φ) dφ`.
+    pub horizon_rot: Vec<[Vec2; MAX_COEFFICIENTS]>,
+    /// Extrapolation factor of the horizon radiance from the last two rows'
+    /// centres (module doc).
+    pub horizon_slope: f32,
 }
 
 impl BoundaryTables {
@@ -78,40 +110,78 @@ impl BoundaryTables {
         let tau = std::f64::consts::TAU;
         let mut h = [0.0f64; MAX_COEFFICIENTS];
         let mut theta = Vec::with_capacity(m.saturating_sub(1) * n);
+        let mut theta_rot = Vec::with_capacity(m.saturating_sub(1) * n);
         for &t in &theta_edges[1..m] {
-            let scale = t.sin() * t.cos();
             for k in 0..n {
                 let (p0, p1) = (tau * k as f64 / n as f64, tau * (k + 1) as f64 / n as f64);
+                // ∫ H_i(θ_j, φ) (cos φ, sin φ) dφ.
                 let mut acc = [[0.0f64; 2]; MAX_COEFFICIENTS];
                 for &(x, w) in &rule {
                     let phi = p0 + 0.5 * (x + 1.0) * (p1 - p0);
-                    let w = 0.5 * w * (p1 - p0) * scale;
+                    let w = 0.5 * w * (p1 - p0);
                     basis(t, phi, &mut h);
                     for (a, hi) in acc.iter_mut().zip(&h) {
                         a[0] += w * hi * phi.cos();
                         a[1] += w * hi * phi.sin();
                     }
                 }
-                theta.push(acc.map(|a| Vec2::new(a[0] as f32, a[1] as f32)));
+                let (s, c) = t.sin_cos();
+                theta.push(acc.map(|a| Vec2::new((s * c * a[0]) as f32, (s * c * a[1]) as f32)));
+                theta_rot.push(acc.map(|a| Vec2::new((s * a[1]) as f32, (-s * a[0]) as f32)));
             }
         }
         let mut phi = Vec::with_capacity(m * n);
+        let mut phi_rot = Vec::with_capacity(m * n);
         for j in 0..m {
             let (t0, t1) = (theta_edges[j], theta_edges[j + 1]);
             for k in 0..n {
                 let pk = tau * k as f64 / n as f64;
                 let v = (-pk.sin(), pk.cos());
-                let mut acc = [0.0f64; MAX_COEFFICIENTS];
+                // ∫ H_i(θ, φ_k) dθ and ∫ H_i(θ, φ_k) cos θ dθ.
+                let mut acc = [[0.0f64; 2]; MAX_COEFFICIENTS];
                 for &(x, w) in &rule {
                     let t = t0 + 0.5 * (x + 1.0) * (t1 - t0);
+                    let w = 0.5 * w * (t1 - t0);
                     basis(t, pk, &mut h);
                     for (a, hi) in acc.iter_mut().zip(&h) {
-                        *a += 0.5 * w * (t1 - t0) * hi;
+                        a[0] += w * hi;
+                        a[1] += w * hi * t.cos();
                     }
                 }
-                phi.push(acc.map(|a| Vec2::new((a * v.0) as f32, (a * v.1) as f32)));
+                phi.push(acc.map(|a| Vec2::new((a[0] * v.0) as f32, (a[0] * v.1) as f32)));
+                phi_rot.push(
+                    acc.map(|a| Vec2::new((a[1] * pk.cos()) as f32, (a[1] * pk.sin()) as f32)),
+                );
             }
         }
+        let mut horizon_rot = Vec::with_capacity(n);
+        let top = theta_edges[m];
+        for k in 0..n {
+            let (p0, p1) = (tau * k as f64 / n as f64, tau * (k + 1) as f64 / n as f64);
+            let mut acc = [[0.0f64; 2]; MAX_COEFFICIENTS];
+            for &(x, w) in &rule {
+                let phi = p0 + 0.5 * (x + 1.0) * (p1 - p0);
+                let w = 0.5 * w * (p1 - p0);
+                basis(top, phi, &mut h);
+                for (a, hi) in acc.iter_mut().zip(&h) {
+                    a[0] -= w * hi * phi.sin();
+                    a[1] += w * hi * phi.cos();
+                }
+            }
+            horizon_rot.push(acc.map(|a| Vec2::new(a[0] as f32, a[1] as f32)));
+        }
+        // L(θ_top) ≈ L_{M−1} + s (L_{M−1} − L_{M−2}), linear in θ through the
+        // rows' centres in projected solid angle (where the gather's jittered
+        // rays average: sin²θ_c = mean of the edges' sin²θ).
+        let horizon_slope = if m >= 2 {
+            let mid = |j: usize| {
+                let s2 = 0.5 * (theta_edges[j].sin().powi(2) + theta_edges[j + 1].sin().powi(2));
+                s2.sqrt().asin()
+            };
+            ((top - mid(m - 1)) / (mid(m - 1) - mid(m - 2))) as f32
+        } else {
+            0.0
+        };
         let mut cells = Vec::with_capacity(m * n);
         for j in 0..m {
             let (t0, t1) = (theta_edges[j], theta_edges[j + 1]);
@@ -139,6 +209,10 @@ impl BoundaryTables {
             cells,
             theta,
             phi,
+            theta_rot,
+            phi_rot,
+            horizon_rot,
+            horizon_slope,
         }
     }
 
@@ -209,6 +283,58 @@ impl BoundaryTables {
     }
 }
 
+impl BoundaryTables {
+    /// ∂λ_i/∂θ_x and ∂λ_i/∂θ_y (x and y of the result: tilts about the
+    /// record-local x and y axes, per channel, leading `n2` coefficients)
+    /// from cell-constant radiance `radiance[j·N + k]` (module doc).
+    pub fn rotation_gradient(
+        &self,
+        n2: usize,
+        radiance: &[Rgb],
+        out: &mut [[Vec2; MAX_COEFFICIENTS]; 3],
+    ) {
+        let (m, n) = (self.theta_strata, self.phi_strata);
+        for o in out.iter_mut() {
+            o[..n2].fill(Vec2::ZERO);
+        }
+        let at = |j: usize, k: usize| j * n + k;
+        let mut add = |coefficients: &[Vec2; MAX_COEFFICIENTS], dl: Rgb| {
+            if dl == Rgb::ZERO {
+                return;
+            }
+            for (ch, o) in out.iter_mut().enumerate() {
+                let d = dl[ch];
+                for (g, a) in o[..n2].iter_mut().zip(&coefficients[..n2]) {
+                    *g += d * *a;
+                }
+            }
+        };
+        for k in 0..n {
+            for j in 1..m {
+                add(
+                    &self.theta_rot[(j - 1) * n + k],
+                    radiance[at(j - 1, k)] - radiance[at(j, k)],
+                );
+            }
+            if m >= 2 {
+                // Horizon: radiance extrapolated past the bottom row.
+                let (last, prev) = (radiance[at(m - 1, k)], radiance[at(m - 2, k)]);
+                add(&self.horizon_rot[k], (last - prev) * self.horizon_slope);
+            }
+            let km = (k + n - 1) % n;
+            if km == k {
+                continue;
+            }
+            for j in 0..m {
+                add(
+                    &self.phi_rot[j * n + k],
+                    radiance[at(j, km)] - radiance[at(j, k)],
+                );
+            }
+        }
+    }
+}
+
 /// Where and how to gather a radiance record.
 #[derive(Clone, Copy, Debug)]
 pub struct RadianceGatherQuery {
@@ -230,6 +356,10 @@ pub struct RadianceGather<const N2: usize> {
     /// ∂λ/∂t and ∂λ/∂b per channel (local x and y of the record frame).
     pub grad_t: RgbCoefficients<N2>,
     pub grad_b: RgbCoefficients<N2>,
+    /// ∂λ/∂θ_x and ∂λ/∂θ_y per channel: tilts of the frame about its local
+    /// x and y axes (module doc, "Rotational gradient").
+    pub rot_x: RgbCoefficients<N2>,
+    pub rot_y: RgbCoefficients<N2>,
     /// ½ of this is the validity radius (rays ≤ 80° from the normal).
     pub min_distance: f32,
     pub harmonic_distance: f32,
@@ -335,10 +465,25 @@ pub fn gather_radiance<const N2: usize>(
             (*t, *b) = (v.x, v.y);
         }
     }
+    tables.rotation_gradient(N2, &scratch.radiance, &mut g);
+    let mut rot_x = RgbCoefficients::<N2>::default();
+    let mut rot_y = RgbCoefficients::<N2>::default();
+    for ((rx, ry), gc) in rot_x
+        .channels
+        .iter_mut()
+        .zip(rot_y.channels.iter_mut())
+        .zip(&g)
+    {
+        for ((x, y), v) in rx.0.iter_mut().zip(ry.0.iter_mut()).zip(gc) {
+            (*x, *y) = (v.x, v.y);
+        }
+    }
     RadianceGather {
         coefficients: sums,
         grad_t,
         grad_b,
+        rot_x,
+        rot_y,
         min_distance,
         horizon,
         harmonic_distance: if counted > 0 && inverse_sum > 0.0 {
@@ -414,6 +559,144 @@ mod tests {
                     && ((a.y as f64 - b[1]).abs() / scale) < 1e-4,
                 "channel {ch}: generalised {a} vs Ward–Heckbert {b:?}"
             );
+        }
+    }
+
+    /// With H → cos θ the rotational edge terms equal the irradiance cache's
+    /// rotational gradient Σ L_jk ∫_cell (n × ω) dω (`gather.rs`, closed
+    /// form restated here), for random cell radiance.
+    #[test]
+    fn cos_basis_rotation_reduces_to_irradiance_rotational_gradient() {
+        let (m, n) = (6usize, 10usize);
+        let edges: Vec<f64> = (0..=m)
+            .map(|j| ((j as f64 / m as f64).sqrt()).asin())
+            .collect();
+        let tables = BoundaryTables::with_basis(&edges, n, |t, _, out| {
+            out.fill(0.0);
+            out[0] = t.cos();
+        });
+        let mut state = 777u32;
+        let mut rnd = || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 8) as f32 / (1u32 << 24) as f32
+        };
+        let radiance: Vec<Rgb> = (0..m * n).map(|_| Rgb::new(rnd(), rnd(), rnd())).collect();
+        let mut g = [[Vec2::ZERO; MAX_COEFFICIENTS]; 3];
+        tables.rotation_gradient(1, &radiance, &mut g);
+        let tau = std::f64::consts::TAU;
+        let mut expected = [[0.0f64; 2]; 3];
+        for j in 0..m {
+            let (t0, t1) = (edges[j], edges[j + 1]);
+            // ∫ sin²θ dθ.
+            let s2 = 0.5 * (t1 - t0) - 0.25 * ((2.0 * t1).sin() - (2.0 * t0).sin());
+            for k in 0..n {
+                let (p0, p1) = (tau * k as f64 / n as f64, tau * (k + 1) as f64 / n as f64);
+                let v = [s2 * (p1.cos() - p0.cos()), s2 * (p1.sin() - p0.sin())];
+                for ch in 0..3 {
+                    let l = radiance[j * n + k][ch] as f64;
+                    expected[ch][0] += l * v[0];
+                    expected[ch][1] += l * v[1];
+                }
+            }
+        }
+        for ch in 0..3 {
+            let (a, b) = (g[ch][0], expected[ch]);
+            let scale = b[0].abs().max(b[1].abs()).max(1e-3);
+            // f32 tables and sums (~1e-6); GL with 12 nodes is exact to 1e-12.
+            assert!(
+                ((a.x as f64 - b[0]).abs() / scale) < 1e-4
+                    && ((a.y as f64 - b[1]).abs() / scale) < 1e-4,
+                "channel {ch}: edge form {a} vs cell form {b:?}"
+            );
+        }
+    }
+
+    /// The rotational gradient of cell-constant radiance against central
+    /// differences of the exact projection of a smooth radiance field
+    /// (non-zero at the horizon, so the gained/lost lune matters) over the
+    /// tilted hemisphere, 6 bands. The model's error is set by the bottom
+    /// row, whose height in θ is ~1/√M on the cosine-stratified grid and
+    /// where the m = 0 functions vary fastest: it must fall at least like
+    /// M^(−1/2) (per doubling of M and N: ≤ 0.75 ≈ 1/√2 + pre-asymptotic
+    /// slack; measured 0.55–0.72), and the first 3 bands (9 coefficients,
+    /// what diffuse and moderately glossy records read) must be within 5 %
+    /// on the 32 × 96 grid (measured ≈ 2–3 %).
+    #[test]
+    fn rotation_gradient_converges_to_finite_differences() {
+        use crate::hsh::basis::eval_basis_f64;
+        use crate::hsh::quadrature::HemisphereQuadrature;
+        use glam::{DQuat, DVec3};
+        const N2: usize = 36;
+        let radiance_at =
+            |w: DVec3| 1.0 + 0.8 * w.x + 0.5 * w.y * w.y + 0.6 * w.x * w.z - 0.3 * w.y;
+        let quadrature = HemisphereQuadrature::gauss_legendre_sqrt_cos(96, 192);
+        // λ_i(θ) = ∫_{u_z>0} L(R u) H_i(u) du, R = exp(θ [a]×).
+        let project = |axis: DVec3, theta: f64| {
+            let r = DQuat::from_axis_angle(axis, theta);
+            let mut out = [0.0f64; N2];
+            for &(u, w) in &quadrature.nodes {
+                let l = w * radiance_at(r * u);
+                for (o, hi) in out.iter_mut().zip(eval_basis_f64::<N2>(u)) {
+                    *o += l * hi;
+                }
+            }
+            out
+        };
+        let h = 1e-3;
+        let mut errors = Vec::new();
+        for (m, n) in [(16usize, 48usize), (32, 96), (64, 192)] {
+            let tables = BoundaryTables::hsh(m, n);
+            // Cell means of L (4 × 4 Gauss–Legendre in sin²θ and φ).
+            let rule = gauss_legendre(4);
+            let mut cells = Vec::with_capacity(m * n);
+            for j in 0..m {
+                for k in 0..n {
+                    let mut acc = 0.0;
+                    for &(x, wx) in &rule {
+                        let s2 = (j as f64 + 0.5 * (x + 1.0)) / m as f64;
+                        for &(y, wy) in &rule {
+                            let phi =
+                                std::f64::consts::TAU * (k as f64 + 0.5 * (y + 1.0)) / n as f64;
+                            let st = s2.sqrt();
+                            let w = DVec3::new(st * phi.cos(), st * phi.sin(), (1.0 - s2).sqrt());
+                            acc += 0.25 * wx * wy * radiance_at(w);
+                        }
+                    }
+                    cells.push(Rgb::splat(acc as f32));
+                }
+            }
+            let mut g = [[Vec2::ZERO; MAX_COEFFICIENTS]; 3];
+            tables.rotation_gradient(N2, &cells, &mut g);
+            let mut worst = 0.0f64;
+            for (axis, pick) in [(DVec3::X, 0usize), (DVec3::Y, 1)] {
+                let (plus, minus) = (project(axis, h), project(axis, -h));
+                let (mut diff, mut norm) = (0.0f64, 0.0f64);
+                for i in 0..N2 {
+                    let fd = (plus[i] - minus[i]) / (2.0 * h);
+                    let est = if pick == 0 { g[0][i].x } else { g[0][i].y } as f64;
+                    diff += (est - fd).powi(2);
+                    norm += fd * fd;
+                }
+                assert!(norm.sqrt() > 0.1, "degenerate test: no rotational gradient");
+                let rel = (diff / norm).sqrt();
+                let (mut diff9, mut norm9) = (0.0f64, 0.0f64);
+                for i in 0..9 {
+                    let fd = (plus[i] - minus[i]) / (2.0 * h);
+                    let est = if pick == 0 { g[0][i].x } else { g[0][i].y } as f64;
+                    diff9 += (est - fd).powi(2);
+                    norm9 += fd * fd;
+                }
+                let rel9 = (diff9 / norm9).sqrt();
+                eprintln!("{m}×{n} axis {axis}: relative error {rel:.4}, 3 bands {rel9:.4}");
+                if m == 32 {
+                    assert!(rel9 < 0.05, "{m}×{n} axis {axis}: 3-band error {rel9}");
+                }
+                worst = worst.max(rel);
+            }
+            errors.push(worst);
+        }
+        for w in errors.windows(2) {
+            assert!(w[1] < 0.75 * w[0], "slower than M^(-1/2): {errors:?}");
         }
     }
 }

@@ -236,6 +236,7 @@ impl RadianceCacheReport {
         let depth2 = self.cache.records.iter().filter(|r| r.depth == 2).count();
         serde_json::json!({
             "records": records,
+            "rotation": self.cache.rotation,
             "records_per_bands": per_bands,
             "records_depth_2": depth2,
             "gather_rays": self.fill.gather_rays,
