@@ -140,39 +140,75 @@ pub struct HshBrdfTable {
     data: Vec<f32>,
 }
 
-/// Incident-direction rule with all basis values precomputed.
+/// Incident-direction product rule (μ rings × φ nodes), with the basis
+/// factored as H_lm(μ, φ) = A_lm(μ) · T_m(φ), T_m = cos mφ (m ≥ 0) or
+/// sin |m|φ (m < 0): per ring the φ sum reduces to the Fourier sums
+/// Σ_k g_k T_m(φ_k) (m ≤ 9), then λ_lm += w_μ A_lm(μ) · (that sum). The same
+/// quadrature as summing g·H_i over every node, at 20 instead of 100
+/// multiply-adds per node and channel, from a small table (tested against
+/// the direct sum).
 struct Rule {
+    /// `[ring · φ count + k]`.
     directions: Vec<DVec3>,
-    weights: Vec<f64>,
-    /// `[node][MAX_COEFFICIENTS]`.
-    basis: Vec<f64>,
+    /// Gauss–Legendre weight of each ring (dμ).
+    ring_weights: Vec<f64>,
+    /// Uniform φ weight 2π / N_φ.
+    phi_weight: f64,
+    /// `[ring][MAX_COEFFICIENTS]`: A_lm(μ).
+    legendre: Vec<f64>,
+    /// `[k][m]`: (cos mφ_k, sin mφ_k), m < MAX_BANDS.
+    trig: Vec<[(f64, f64); MAX_BANDS]>,
+    phi_count: usize,
+}
+
+/// m of coefficient i = l² + l + m.
+fn order_of(i: usize) -> i64 {
+    let l = (i as f64).sqrt() as usize;
+    i as i64 - (l * l + l) as i64
 }
 
 impl Rule {
     fn new(q: Quadrature) -> Rule {
         let mu_rule = gauss_legendre(q.mu);
+        let phis: Vec<f64> = (0..q.phi)
+            .map(|k| 2.0 * PI * (k as f64 + 0.5) / q.phi as f64)
+            .collect();
         let mut rule = Rule {
             directions: Vec::with_capacity(q.mu * q.phi),
-            weights: Vec::with_capacity(q.mu * q.phi),
-            basis: vec![0.0; q.mu * q.phi * MAX_COEFFICIENTS],
+            ring_weights: Vec::with_capacity(q.mu),
+            phi_weight: 2.0 * PI / q.phi as f64,
+            legendre: vec![0.0; q.mu * MAX_COEFFICIENTS],
+            trig: phis
+                .iter()
+                .map(|&phi| {
+                    std::array::from_fn(|m| ((m as f64 * phi).cos(), (m as f64 * phi).sin()))
+                })
+                .collect(),
+            phi_count: q.phi,
         };
-        for &(x, w) in &mu_rule {
+        let mut h = [0.0f64; MAX_COEFFICIENTS];
+        for (r, &(x, w)) in mu_rule.iter().enumerate() {
             // μ = (x + 1)/2 on [0, 1]; dω = dμ dφ.
             let mu = 0.5 * (x + 1.0);
             let s = (1.0 - mu * mu).max(0.0).sqrt();
-            for k in 0..q.phi {
-                let phi = 2.0 * PI * (k as f64 + 0.5) / q.phi as f64;
+            for &phi in &phis {
                 rule.directions
                     .push(DVec3::new(s * phi.cos(), s * phi.sin(), mu));
-                rule.weights.push(0.5 * w * 2.0 * PI / q.phi as f64);
             }
-        }
-        for (d, h) in rule
-            .directions
-            .iter()
-            .zip(rule.basis.chunks_exact_mut(MAX_COEFFICIENTS))
-        {
-            eval_recurrence(MAX_BANDS, d.x, d.y, d.z, h);
+            rule.ring_weights.push(0.5 * w);
+            // A_lm(μ) = H_lm at an azimuth where T_m = 1: φ = 0 for m ≥ 0,
+            // φ = π / (2|m|) for m < 0.
+            let a = &mut rule.legendre[r * MAX_COEFFICIENTS..(r + 1) * MAX_COEFFICIENTS];
+            for m in 0..MAX_BANDS as i64 {
+                let phi = if m == 0 { 0.0 } else { 0.5 * PI / m as f64 };
+                eval_recurrence(MAX_BANDS, s * phi.cos(), s * phi.sin(), mu, &mut h);
+                for (i, v) in h.iter().enumerate() {
+                    let mi = order_of(i);
+                    if (m == 0 && mi >= 0) || (m > 0 && mi == -m) {
+                        a[i] = *v;
+                    }
+                }
+            }
         }
         rule
     }
@@ -182,25 +218,38 @@ impl Rule {
 fn project_at(brdf: &AnyBrdf, wo: Vec3, rule: &Rule) -> ([[f64; MAX_COEFFICIENTS]; 3], [f64; 3]) {
     let mut c = [[0.0f64; MAX_COEFFICIENTS]; 3];
     let mut norm2 = [0.0f64; 3];
-    for ((d, &w), h) in rule
-        .directions
-        .iter()
-        .zip(&rule.weights)
-        .zip(rule.basis.chunks_exact(MAX_COEFFICIENTS))
-    {
-        let f = brdf.eval(wo, d.as_vec3());
-        if f == Rgb::ZERO {
-            continue;
-        }
-        for ch in 0..3 {
-            let g = f64::from(f[ch]) * d.z;
-            if g == 0.0 {
+    let orders: [i64; MAX_COEFFICIENTS] = std::array::from_fn(order_of);
+    for (r, &w_mu) in rule.ring_weights.iter().enumerate() {
+        // Per channel: Σ_k g_k (cos mφ_k, sin mφ_k) · w_φ.
+        let mut fourier = [[(0.0f64, 0.0f64); MAX_BANDS]; 3];
+        let ring = &rule.directions[r * rule.phi_count..(r + 1) * rule.phi_count];
+        let mut any = false;
+        for (d, trig) in ring.iter().zip(&rule.trig) {
+            let f = brdf.eval(wo, d.as_vec3());
+            if f == Rgb::ZERO {
                 continue;
             }
-            norm2[ch] += w * g * g;
-            let wg = w * g;
-            for (ci, hi) in c[ch].iter_mut().zip(h) {
-                *ci += wg * hi;
+            any = true;
+            for ch in 0..3 {
+                let g = f64::from(f[ch]) * d.z * rule.phi_weight;
+                if g == 0.0 {
+                    continue;
+                }
+                norm2[ch] += w_mu * g * g / rule.phi_weight;
+                for (acc, &(cm, sm)) in fourier[ch].iter_mut().zip(trig) {
+                    acc.0 += g * cm;
+                    acc.1 += g * sm;
+                }
+            }
+        }
+        if !any {
+            continue;
+        }
+        let a = &rule.legendre[r * MAX_COEFFICIENTS..(r + 1) * MAX_COEFFICIENTS];
+        for ch in 0..3 {
+            for ((ci, &ai), &m) in c[ch].iter_mut().zip(a).zip(&orders) {
+                let f = fourier[ch][m.unsigned_abs() as usize];
+                *ci += w_mu * ai * if m >= 0 { f.0 } else { f.1 };
             }
         }
     }
@@ -372,15 +421,32 @@ impl HshBrdfTable {
         Self::bake_with(brdf, bands, QUADRATURE_DEFAULT)
     }
 
+    /// [`bake`](Self::bake) reusing the band errors of `report`
+    /// ([`band_report`] of the same BRDF: they are what the bake would
+    /// compute), so choosing a band count and baking projects the error
+    /// nodes once.
+    pub fn bake_reported(brdf: &AnyBrdf, bands: usize, report: &BandReport) -> HshBrdfTable {
+        let errors: [f64; MAX_BANDS] = std::array::from_fn(|k| report.errors[k].1);
+        Self::bake_inner(brdf, bands, QUADRATURE_DEFAULT, errors)
+    }
+
     /// [`bake`](Self::bake) with an explicit incident quadrature (tests).
     pub fn bake_with(brdf: &AnyBrdf, bands: usize, quadrature: Quadrature) -> HshBrdfTable {
+        Self::bake_inner(brdf, bands, quadrature, band_errors(brdf, quadrature))
+    }
+
+    fn bake_inner(
+        brdf: &AnyBrdf,
+        bands: usize,
+        quadrature: Quadrature,
+        errors: [f64; MAX_BANDS],
+    ) -> HshBrdfTable {
         assert!(
             (1..=MAX_BANDS).contains(&bands),
             "bands {bands} not in 1..=10"
         );
         let phi_bins = if is_isotropic(brdf) { 1 } else { PHI_BINS };
         let nodes = project_nodes(brdf, &table_thetas(), phi_bins, quadrature);
-        let errors = band_errors(brdf, quadrature);
         let n2 = bands * bands;
         let mut data = Vec::with_capacity(nodes.len() * 3 * n2);
         for (c, _) in &nodes {
@@ -637,6 +703,58 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 
 #[cfg(test)]
 mod tests {
+
+    /// The ring-factored projection equals the direct sum Σ_nodes w g H_i
+    /// (the same quadrature) to round-off, for an isotropic and an
+    /// anisotropic BRDF at an oblique wo.
+    #[test]
+    fn factored_projection_equals_direct_sum() {
+        use crate::brdf::{ModifiedPhong, Ward};
+        let q = Quadrature { mu: 24, phi: 48 };
+        let rule = Rule::new(q);
+        let mu_rule = gauss_legendre(q.mu);
+        let brdfs: [AnyBrdf; 2] = [
+            ModifiedPhong::new(Rgb::splat(0.2), Rgb::splat(0.5), 20.0).into(),
+            Ward::new(Rgb::splat(0.1), Rgb::splat(0.4), 0.15, 0.4).into(),
+        ];
+        let wo = Vec3::new(0.5, 0.2, 0.84).normalize();
+        for brdf in &brdfs {
+            let (c, norm2) = project_at(brdf, wo, &rule);
+            let mut direct = [[0.0f64; MAX_COEFFICIENTS]; 3];
+            let mut direct_norm = [0.0f64; 3];
+            let mut h = [0.0f64; MAX_COEFFICIENTS];
+            for &(x, w) in &mu_rule {
+                let mu = 0.5 * (x + 1.0);
+                let s = (1.0 - mu * mu).sqrt();
+                for k in 0..q.phi {
+                    let phi = 2.0 * PI * (k as f64 + 0.5) / q.phi as f64;
+                    let d = DVec3::new(s * phi.cos(), s * phi.sin(), mu);
+                    let weight = 0.5 * w * 2.0 * PI / q.phi as f64;
+                    eval_recurrence(MAX_BANDS, d.x, d.y, d.z, &mut h);
+                    let f = brdf.eval(wo, d.as_vec3());
+                    for ch in 0..3 {
+                        let g = f64::from(f[ch]) * d.z;
+                        direct_norm[ch] += weight * g * g;
+                        for (o, hi) in direct[ch].iter_mut().zip(&h) {
+                            *o += weight * g * hi;
+                        }
+                    }
+                }
+            }
+            for ch in 0..3 {
+                let scale = direct[ch].iter().map(|v| v * v).sum::<f64>().sqrt();
+                for i in 0..MAX_COEFFICIENTS {
+                    assert!(
+                        (c[ch][i] - direct[ch][i]).abs() < 1e-12 * scale.max(1.0),
+                        "coefficient {i}: factored {} direct {}",
+                        c[ch][i],
+                        direct[ch][i]
+                    );
+                }
+                assert!((norm2[ch] - direct_norm[ch]).abs() < 1e-12 * direct_norm[ch].max(1.0));
+            }
+        }
+    }
     use super::*;
     use crate::brdf::{GgxConductor, Lambertian, ModifiedPhong};
 

@@ -179,7 +179,7 @@ pub fn material_shading(
                 let table = match baked.iter().find(|(b, k, _)| *b == brdf && *k == n) {
                     Some((_, _, t)) => t.clone(),
                     None => {
-                        let t = Arc::new(HshBrdfTable::bake(&brdf, n));
+                        let t = Arc::new(HshBrdfTable::bake_reported(&brdf, n, &report));
                         baked.push((brdf, n, t.clone()));
                         t
                     }
