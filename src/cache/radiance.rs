@@ -32,6 +32,21 @@
 //! records beyond the tilt table's range are skipped) and averaged with
 //! weights w_k.
 //!
+//! # Rotation modes (`--rotation`)
+//! - `exact` (default): z-rotations and the tabulated tilt T(β), which takes
+//!   the radiance below the record's horizon as zero.
+//! - `gradient`: the first-order update `Λ + θ_x ∂Λ/∂θ_x + θ_y ∂Λ/∂θ_y`
+//!   with the record's rotational gradients (`radiance_gather.rs`; 6 more
+//!   n² blocks per record, 15 n² floats in all), θ the minimal rotation
+//!   between the normals, then the exact z-rotation
+//!   ([`rotate_into_first_order`]). Its residual is second order in the
+//!   tilt (tested): at 8° on the occluder test scene it removes ~70 % of the
+//!   change a tilt makes, where the exact rotation matches a re-gathered
+//!   record to 0.2 %. On flat surfaces both are the same z-rotation.
+//!   Measured at equal settings (README): same error, slightly cheaper
+//!   lookups; exact stays the default (its per-lookup error is far lower and
+//!   it needs no extra storage).
+//!
 //! # Determinism
 //! As in the irradiance cache: tile-local buffers merged in tile order.
 
