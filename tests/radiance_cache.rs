@@ -1,5 +1,5 @@
 //! The HSH radiance cache: per-coefficient gradients against finite
-//! differences, rotation in use, convergence to the path tracer, graceful
+//! differences, rotation in use (exact and first-order), convergence to the path tracer, graceful
 //! degradation at low band counts, the path-traced fallback, determinism.
 
 #[path = "support/scenes.rs"]
