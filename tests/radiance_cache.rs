@@ -41,6 +41,7 @@ fn gather6(
         depth: 1,
         seed: 0,
         key,
+        rotational: true,
     };
     gather_radiance::<N2>(
         scene,
@@ -66,7 +67,7 @@ fn gather6(
 #[test]
 fn coefficient_gradients_match_finite_differences() {
     let scene = scenes::occluder_scene();
-    let tables = BoundaryTables::hsh(48, 144);
+    let tables = BoundaryTables::hsh(48, 144, 6);
     let keys = [1u32, 2, 3, 4];
     let frame = Frame::from_normal(Vec3::Y);
     let mean = |p: Vec3, pick: &dyn Fn(&RadianceGather<N2>) -> RgbCoefficients<N2>| {
@@ -126,7 +127,7 @@ fn coefficient_gradients_match_finite_differences() {
 #[test]
 fn tilted_lookup_matches_gather_in_that_frame() {
     let scene = scenes::occluder_scene();
-    let tables = BoundaryTables::hsh(48, 144);
+    let tables = BoundaryTables::hsh(48, 144, 6);
     let p = Vec3::new(0.2, 0.0, 0.1);
     let f1 = Frame::from_normal(Vec3::Y);
     let phong: AnyBrdf = ModifiedPhong::new(Rgb::splat(0.1), Rgb::splat(0.6), 10.0).into();
@@ -212,7 +213,7 @@ fn distance(a: &RgbCoefficients<N2>, b: &RgbCoefficients<N2>) -> f64 {
 #[test]
 fn first_order_rotation_error_is_second_order() {
     let scene = scenes::occluder_scene();
-    let tables = BoundaryTables::hsh(48, 144);
+    let tables = BoundaryTables::hsh(48, 144, 6);
     let p = Vec3::new(0.2, 0.0, 0.1);
     let f1 = Frame::from_normal(Vec3::Y);
     let l1 = mean_gather(&scene, &tables, p, f1, |g| g.coefficients);

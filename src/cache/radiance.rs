@@ -382,12 +382,11 @@ pub fn rotate_into<const N2: usize>(
         if x > SAME {
             return Some(*c);
         }
-        // A direction at azimuth φ in `from` is at φ + α in `to`.
-        let alpha = y.atan2(x);
+        // A direction at azimuth φ in `from` is at φ + α in `to`, with
+        // (cos α, sin α) = (x, y) up to normalisation.
+        let inv = (x * x + y * y).sqrt().recip();
         let mut out = *c;
-        for ch in &mut out.channels {
-            crate::hsh::rotation::rotate_z(ch, alpha);
-        }
+        crate::hsh::rotation::rotate_z_rgb_cs(&mut out, x * inv, y * inv);
         return Some(out);
     }
     Some(Rotation::new(rotation_between(from, to))?.apply_rgb(c))
@@ -436,10 +435,8 @@ pub fn rotate_into_first_order<const N2: usize>(
     const SAME: f32 = 1.0 - 1e-6;
     if x <= SAME {
         // A direction at azimuth φ in the tilted frame is at φ + α in `to`.
-        let alpha = y.atan2(x);
-        for ch in &mut out.channels {
-            crate::hsh::rotation::rotate_z(ch, alpha);
-        }
+        let inv = (x * x + y * y).sqrt().recip();
+        crate::hsh::rotation::rotate_z_rgb_cs(&mut out, x * inv, y * inv);
     }
     Some(out)
 }
@@ -687,6 +684,7 @@ fn visit_site(
         depth: u32::from(site.depth),
         seed: ctx.settings.seed,
         key: site.key,
+        rotational: cache.rotation == RotationMode::Gradient,
     };
     let record = crate::with_band_count!(site.bands, N2 => {
         let g = gather_radiance::<N2>(ctx.scene, ctx.params, ctx.tables, &query, scratch, &mut out.counters);

@@ -72,70 +72,85 @@ use super::gather::{DOMAIN_GATHER, RADIUS_MAX_THETA_DEGREES};
 use crate::integrators::path::{trace_path, PathParams, PathState};
 
 /// Boundary integrals A (θ boundaries) and B (φ boundaries) of one M × N
-/// grid for all 100 basis functions (module doc), local xy vectors, and the
-/// cell integrals ∫_cell H_i dω.
+/// grid for the basis functions of `bands` bands (module doc), local xy
+/// vectors, the rotational C, D and horizon E terms, and the cell integrals
+/// ∫_cell H_i dω. Coefficient-major (`[i][edge or cell]`): a record of n
+/// bands reads n² contiguous rows, not a 100-wide row per edge.
 #[derive(Clone, Debug)]
 pub struct BoundaryTables {
     pub theta_strata: usize,
     pub phi_strata: usize,
-    /// `[j · N + k][i]` = ∫_cell H_i dω.
-    pub cells: Vec<[f32; MAX_COEFFICIENTS]>,
-    /// `[(j − 1) · N + k][i]` for j = 1..M−1.
-    pub theta: Vec<[Vec2; MAX_COEFFICIENTS]>,
-    /// `[j · N + k][i]`, boundary at φ_k between columns k−1 and k.
-    pub phi: Vec<[Vec2; MAX_COEFFICIENTS]>,
+    /// Band count the tables hold (records of more bands cannot use them).
+    pub bands: usize,
+    /// `[i · MN + j · N + k]` = ∫_cell H_i dω.
+    pub cells: Vec<f32>,
+    /// A: `[i · (M−1)N + (j − 1) · N + k]` for j = 1..M−1.
+    pub theta: Vec<Vec2>,
+    /// B: `[i · MN + j · N + k]`, boundary at φ_k between columns k−1 and k.
+    pub phi: Vec<Vec2>,
     /// Rotational C (θ boundaries), indexed as `theta`.
-    pub theta_rot: Vec<[Vec2; MAX_COEFFICIENTS]>,
+    pub theta_rot: Vec<Vec2>,
     /// Rotational D (φ boundaries), indexed as `phi`.
-    pub phi_rot: Vec<[Vec2; MAX_COEFFICIENTS]>,
-    /// Horizon edge E of column k: `∫_{φ_k}^{φ_k+1} H_i(π/2, φ) (−sin φ, cos φ) dφ`.
-    pub horizon_rot: Vec<[Vec2; MAX_COEFFICIENTS]>,
+    pub phi_rot: Vec<Vec2>,
+    /// Horizon edge E of column k, `[i · N + k]`:
+    /// `∫_{φ_k}^{φ_k+1} H_i(π/2, φ) (−sin φ, cos φ) dφ`.
+    pub horizon_rot: Vec<Vec2>,
     /// Extrapolation factor of the horizon radiance from the last two rows'
     /// centres (module doc).
     pub horizon_slope: f32,
 }
 
 impl BoundaryTables {
-    /// Tables for edges `theta_edges` (M+1 values, θ increasing) and N equal
-    /// φ columns, with basis values from `basis(θ, φ, out)` (out has 100
-    /// entries; tests pass cos θ to recover Ward–Heckbert).
+    /// Tables of `bands` bands for edges `theta_edges` (M+1 values, θ
+    /// increasing) and N equal φ columns, with basis values from
+    /// `basis(θ, φ, out)` (out has 100 entries, the first `bands²` are used;
+    /// tests pass cos θ to recover Ward–Heckbert).
     pub fn with_basis(
         theta_edges: &[f64],
         phi_strata: usize,
+        bands: usize,
         mut basis: impl FnMut(f64, f64, &mut [f64; MAX_COEFFICIENTS]),
     ) -> BoundaryTables {
+        assert!((1..=MAX_BANDS).contains(&bands));
+        let n2 = bands * bands;
         let m = theta_edges.len() - 1;
         let n = phi_strata;
         let rule = gauss_legendre(12);
         let tau = std::f64::consts::TAU;
+        let phi_edge = |k: usize| tau * k as f64 / n as f64;
         let mut h = [0.0f64; MAX_COEFFICIENTS];
-        let mut theta = Vec::with_capacity(m.saturating_sub(1) * n);
-        let mut theta_rot = Vec::with_capacity(m.saturating_sub(1) * n);
-        for &t in &theta_edges[1..m] {
+        let rows = m.saturating_sub(1) * n;
+        let mut theta = vec![Vec2::ZERO; n2 * rows];
+        let mut theta_rot = vec![Vec2::ZERO; n2 * rows];
+        for (e, &t) in theta_edges[1..m].iter().enumerate() {
+            let (s, c) = t.sin_cos();
             for k in 0..n {
-                let (p0, p1) = (tau * k as f64 / n as f64, tau * (k + 1) as f64 / n as f64);
+                let (p0, p1) = (phi_edge(k), phi_edge(k + 1));
                 // ∫ H_i(θ_j, φ) (cos φ, sin φ) dφ.
                 let mut acc = [[0.0f64; 2]; MAX_COEFFICIENTS];
                 for &(x, w) in &rule {
                     let phi = p0 + 0.5 * (x + 1.0) * (p1 - p0);
                     let w = 0.5 * w * (p1 - p0);
                     basis(t, phi, &mut h);
-                    for (a, hi) in acc.iter_mut().zip(&h) {
+                    for (a, hi) in acc[..n2].iter_mut().zip(&h) {
                         a[0] += w * hi * phi.cos();
                         a[1] += w * hi * phi.sin();
                     }
                 }
-                let (s, c) = t.sin_cos();
-                theta.push(acc.map(|a| Vec2::new((s * c * a[0]) as f32, (s * c * a[1]) as f32)));
-                theta_rot.push(acc.map(|a| Vec2::new((s * a[1]) as f32, (-s * a[0]) as f32)));
+                for (i, a) in acc[..n2].iter().enumerate() {
+                    let at = i * rows + e * n + k;
+                    theta[at] = Vec2::new((s * c * a[0]) as f32, (s * c * a[1]) as f32);
+                    theta_rot[at] = Vec2::new((s * a[1]) as f32, (-s * a[0]) as f32);
+                }
             }
         }
-        let mut phi = Vec::with_capacity(m * n);
-        let mut phi_rot = Vec::with_capacity(m * n);
+        let mn = m * n;
+        let mut phi = vec![Vec2::ZERO; n2 * mn];
+        let mut phi_rot = vec![Vec2::ZERO; n2 * mn];
         for j in 0..m {
             let (t0, t1) = (theta_edges[j], theta_edges[j + 1]);
             for k in 0..n {
-                let pk = tau * k as f64 / n as f64;
+                let pk = phi_edge(k);
                 let v = (-pk.sin(), pk.cos());
                 // ∫ H_i(θ, φ_k) dθ and ∫ H_i(θ, φ_k) cos θ dθ.
                 let mut acc = [[0.0f64; 2]; MAX_COEFFICIENTS];
@@ -143,32 +158,35 @@ impl BoundaryTables {
                     let t = t0 + 0.5 * (x + 1.0) * (t1 - t0);
                     let w = 0.5 * w * (t1 - t0);
                     basis(t, pk, &mut h);
-                    for (a, hi) in acc.iter_mut().zip(&h) {
+                    for (a, hi) in acc[..n2].iter_mut().zip(&h) {
                         a[0] += w * hi;
                         a[1] += w * hi * t.cos();
                     }
                 }
-                phi.push(acc.map(|a| Vec2::new((a[0] * v.0) as f32, (a[0] * v.1) as f32)));
-                phi_rot.push(
-                    acc.map(|a| Vec2::new((a[1] * pk.cos()) as f32, (a[1] * pk.sin()) as f32)),
-                );
+                for (i, a) in acc[..n2].iter().enumerate() {
+                    let at = i * mn + j * n + k;
+                    phi[at] = Vec2::new((a[0] * v.0) as f32, (a[0] * v.1) as f32);
+                    phi_rot[at] = Vec2::new((a[1] * pk.cos()) as f32, (a[1] * pk.sin()) as f32);
+                }
             }
         }
-        let mut horizon_rot = Vec::with_capacity(n);
+        let mut horizon_rot = vec![Vec2::ZERO; n2 * n];
         let top = theta_edges[m];
         for k in 0..n {
-            let (p0, p1) = (tau * k as f64 / n as f64, tau * (k + 1) as f64 / n as f64);
+            let (p0, p1) = (phi_edge(k), phi_edge(k + 1));
             let mut acc = [[0.0f64; 2]; MAX_COEFFICIENTS];
             for &(x, w) in &rule {
                 let phi = p0 + 0.5 * (x + 1.0) * (p1 - p0);
                 let w = 0.5 * w * (p1 - p0);
                 basis(top, phi, &mut h);
-                for (a, hi) in acc.iter_mut().zip(&h) {
+                for (a, hi) in acc[..n2].iter_mut().zip(&h) {
                     a[0] -= w * hi * phi.sin();
                     a[1] += w * hi * phi.cos();
                 }
             }
-            horizon_rot.push(acc.map(|a| Vec2::new(a[0] as f32, a[1] as f32)));
+            for (i, a) in acc[..n2].iter().enumerate() {
+                horizon_rot[i * n + k] = Vec2::new(a[0] as f32, a[1] as f32);
+            }
         }
         // L(θ_top) ≈ L_{M−1} + s (L_{M−1} − L_{M−2}), linear in θ through the
         // rows' centres in projected solid angle (where the gather's jittered
@@ -182,11 +200,11 @@ impl BoundaryTables {
         } else {
             0.0
         };
-        let mut cells = Vec::with_capacity(m * n);
+        let mut cells = vec![0.0f32; n2 * mn];
         for j in 0..m {
             let (t0, t1) = (theta_edges[j], theta_edges[j + 1]);
             for k in 0..n {
-                let (p0, p1) = (tau * k as f64 / n as f64, tau * (k + 1) as f64 / n as f64);
+                let (p0, p1) = (phi_edge(k), phi_edge(k + 1));
                 let mut acc = [0.0f64; MAX_COEFFICIENTS];
                 for &(x, wx) in &rule {
                     let t = t0 + 0.5 * (x + 1.0) * (t1 - t0);
@@ -195,17 +213,20 @@ impl BoundaryTables {
                         // dω = sin θ dθ dφ.
                         let w = 0.25 * wx * wy * (t1 - t0) * (p1 - p0) * t.sin();
                         basis(t, phi, &mut h);
-                        for (a, hi) in acc.iter_mut().zip(&h) {
+                        for (a, hi) in acc[..n2].iter_mut().zip(&h) {
                             *a += w * hi;
                         }
                     }
                 }
-                cells.push(acc.map(|a| a as f32));
+                for (i, a) in acc[..n2].iter().enumerate() {
+                    cells[i * mn + j * n + k] = *a as f32;
+                }
             }
         }
         BoundaryTables {
             theta_strata: m,
             phi_strata: n,
+            bands,
             cells,
             theta,
             phi,
@@ -216,8 +237,9 @@ impl BoundaryTables {
         }
     }
 
-    /// Tables of the cosine-stratified M × N grid with the HSH basis.
-    pub fn hsh(theta_strata: usize, phi_strata: usize) -> BoundaryTables {
+    /// Tables of the cosine-stratified M × N grid with the HSH basis of
+    /// `bands` bands.
+    pub fn hsh(theta_strata: usize, phi_strata: usize, bands: usize) -> BoundaryTables {
         let edges: Vec<f64> = (0..=theta_strata)
             .map(|j| {
                 (j as f64 / theta_strata as f64)
@@ -226,10 +248,51 @@ impl BoundaryTables {
                     .asin()
             })
             .collect();
-        BoundaryTables::with_basis(&edges, phi_strata, |t, p, out| {
+        BoundaryTables::with_basis(&edges, phi_strata, bands, |t, p, out| {
             let (s, c) = t.sin_cos();
-            crate::hsh::basis::eval_recurrence(MAX_BANDS, s * p.cos(), s * p.sin(), c, out);
+            crate::hsh::basis::eval_recurrence(bands, s * p.cos(), s * p.sin(), c, out);
         })
+    }
+
+    /// `λ_i = Σ_cells L_cell ∫_cell H_i dω` for the leading `n2` coefficients.
+    pub fn project(&self, n2: usize, radiance: &[Rgb], out: &mut [[f32; MAX_COEFFICIENTS]; 3]) {
+        let mn = self.theta_strata * self.phi_strata;
+        assert!(n2 <= self.bands * self.bands && radiance.len() == mn);
+        for i in 0..n2 {
+            let row = &self.cells[i * mn..(i + 1) * mn];
+            let mut sum = [0.0f32; 3];
+            for (l, c) in radiance.iter().zip(row) {
+                for (s, v) in sum.iter_mut().zip([l.x, l.y, l.z]) {
+                    *s += v * c;
+                }
+            }
+            for (o, s) in out.iter_mut().zip(sum) {
+                o[i] = s;
+            }
+        }
+    }
+
+    /// Σ_e d_e · table[i · edges + e] into `out[ch][i]` for i < n2.
+    fn contract(
+        table: &[Vec2],
+        edges: usize,
+        n2: usize,
+        d: &[Rgb],
+        out: &mut [[Vec2; MAX_COEFFICIENTS]; 3],
+    ) {
+        debug_assert_eq!(d.len(), edges);
+        for i in 0..n2 {
+            let row = &table[i * edges..(i + 1) * edges];
+            let mut sum = [Vec2::ZERO; 3];
+            for (dl, a) in d.iter().zip(row) {
+                sum[0] += dl.x * *a;
+                sum[1] += dl.y * *a;
+                sum[2] += dl.z * *a;
+            }
+            for (o, s) in out.iter_mut().zip(sum) {
+                o[i] += s;
+            }
+        }
     }
 
     /// ∇λ_i (local xy, per channel, leading `n2` coefficients) from
@@ -242,48 +305,38 @@ impl BoundaryTables {
         out: &mut [[Vec2; MAX_COEFFICIENTS]; 3],
     ) {
         let (m, n) = (self.theta_strata, self.phi_strata);
+        assert!(n2 <= self.bands * self.bands);
         for o in out.iter_mut() {
             o[..n2].fill(Vec2::ZERO);
         }
         let at = |j: usize, k: usize| j * n + k;
-        let mut add = |coefficients: &[Vec2; MAX_COEFFICIENTS], dl: Rgb, r: f32| {
-            if !r.is_finite() || dl == Rgb::ZERO {
-                return;
-            }
-            let dl = dl / r.max(1e-6);
-            for (ch, o) in out.iter_mut().enumerate() {
-                let d = dl[ch];
-                for (g, a) in o[..n2].iter_mut().zip(&coefficients[..n2]) {
-                    *g += d * *a;
-                }
+        // (L_a − L_b) / r per boundary; 0 for a distant (r = ∞) boundary.
+        let step = |a: usize, b: usize| {
+            let r = distance[a].min(distance[b]);
+            if r.is_finite() {
+                (radiance[a] - radiance[b]) / r.max(1e-6)
+            } else {
+                Rgb::ZERO
             }
         };
-        for k in 0..n {
-            for j in 1..m {
-                let r = distance[at(j - 1, k)].min(distance[at(j, k)]);
-                add(
-                    &self.theta[(j - 1) * n + k],
-                    radiance[at(j, k)] - radiance[at(j - 1, k)],
-                    r,
-                );
-            }
-            let km = (k + n - 1) % n;
-            if km == k {
-                continue;
-            }
-            for j in 0..m {
-                let r = distance[at(j, km)].min(distance[at(j, k)]);
-                add(
-                    &self.phi[j * n + k],
-                    radiance[at(j, k)] - radiance[at(j, km)],
-                    r,
-                );
+        let mut d = Vec::with_capacity(m * n);
+        for j in 1..m {
+            for k in 0..n {
+                d.push(step(at(j, k), at(j - 1, k)));
             }
         }
+        Self::contract(&self.theta, (m - 1) * n, n2, &d, out);
+        if n > 1 {
+            d.clear();
+            for j in 0..m {
+                for k in 0..n {
+                    d.push(step(at(j, k), at(j, (k + n - 1) % n)));
+                }
+            }
+            Self::contract(&self.phi, m * n, n2, &d, out);
+        }
     }
-}
 
-impl BoundaryTables {
     /// ∂λ_i/∂θ_x and ∂λ_i/∂θ_y (x and y of the result: tilts about the
     /// record-local x and y axes, per channel, leading `n2` coefficients)
     /// from cell-constant radiance `radiance[j·N + k]` (module doc).
@@ -294,43 +347,34 @@ impl BoundaryTables {
         out: &mut [[Vec2; MAX_COEFFICIENTS]; 3],
     ) {
         let (m, n) = (self.theta_strata, self.phi_strata);
+        assert!(n2 <= self.bands * self.bands);
         for o in out.iter_mut() {
             o[..n2].fill(Vec2::ZERO);
         }
         let at = |j: usize, k: usize| j * n + k;
-        let mut add = |coefficients: &[Vec2; MAX_COEFFICIENTS], dl: Rgb| {
-            if dl == Rgb::ZERO {
-                return;
+        let mut d = Vec::with_capacity(m * n);
+        for j in 1..m {
+            for k in 0..n {
+                d.push(radiance[at(j - 1, k)] - radiance[at(j, k)]);
             }
-            for (ch, o) in out.iter_mut().enumerate() {
-                let d = dl[ch];
-                for (g, a) in o[..n2].iter_mut().zip(&coefficients[..n2]) {
-                    *g += d * *a;
+        }
+        Self::contract(&self.theta_rot, (m - 1) * n, n2, &d, out);
+        if m >= 2 {
+            // Horizon: radiance extrapolated past the bottom row.
+            d.clear();
+            for k in 0..n {
+                d.push((radiance[at(m - 1, k)] - radiance[at(m - 2, k)]) * self.horizon_slope);
+            }
+            Self::contract(&self.horizon_rot, n, n2, &d, out);
+        }
+        if n > 1 {
+            d.clear();
+            for j in 0..m {
+                for k in 0..n {
+                    d.push(radiance[at(j, (k + n - 1) % n)] - radiance[at(j, k)]);
                 }
             }
-        };
-        for k in 0..n {
-            for j in 1..m {
-                add(
-                    &self.theta_rot[(j - 1) * n + k],
-                    radiance[at(j - 1, k)] - radiance[at(j, k)],
-                );
-            }
-            if m >= 2 {
-                // Horizon: radiance extrapolated past the bottom row.
-                let (last, prev) = (radiance[at(m - 1, k)], radiance[at(m - 2, k)]);
-                add(&self.horizon_rot[k], (last - prev) * self.horizon_slope);
-            }
-            let km = (k + n - 1) % n;
-            if km == k {
-                continue;
-            }
-            for j in 0..m {
-                add(
-                    &self.phi_rot[j * n + k],
-                    radiance[at(j, km)] - radiance[at(j, k)],
-                );
-            }
+            Self::contract(&self.phi_rot, m * n, n2, &d, out);
         }
     }
 }
@@ -347,6 +391,8 @@ pub struct RadianceGatherQuery {
     pub seed: u64,
     /// Unique key of this record (its sampler streams).
     pub key: u32,
+    /// Also compute the rotational gradients (`--rotation gradient`).
+    pub rotational: bool,
 }
 
 /// A gathered record before radius clamping.
@@ -357,7 +403,8 @@ pub struct RadianceGather<const N2: usize> {
     pub grad_t: RgbCoefficients<N2>,
     pub grad_b: RgbCoefficients<N2>,
     /// ∂λ/∂θ_x and ∂λ/∂θ_y per channel: tilts of the frame about its local
-    /// x and y axes (module doc, "Rotational gradient").
+    /// x and y axes (module doc, "Rotational gradient"); zero unless the
+    /// query asked for them.
     pub rot_x: RgbCoefficients<N2>,
     pub rot_y: RgbCoefficients<N2>,
     /// ½ of this is the validity radius (rays ≤ 80° from the normal).
@@ -379,11 +426,23 @@ pub const HORIZON_THETA_DEGREES: f32 = 70.0;
 /// Azimuth sectors of [`RadianceGather::horizon`].
 pub const HORIZON_SECTORS: usize = 8;
 
-/// Sector of a local tangent-plane direction (x, y).
+/// Sector ⌊φ / 45°⌋ of a local tangent-plane direction (x, y), φ =
+/// atan2(y, x) ∈ [0, 2π), by sign and magnitude comparisons (no atan2:
+/// this runs per record per lookup).
 #[inline]
 pub fn horizon_sector(x: f32, y: f32) -> usize {
-    let phi = y.atan2(x).rem_euclid(std::f32::consts::TAU);
-    ((phi * (HORIZON_SECTORS as f32 / std::f32::consts::TAU)) as usize).min(HORIZON_SECTORS - 1)
+    const _: () = assert!(HORIZON_SECTORS == 8);
+    // Quadrant q (φ ∈ [qπ/2, (q+1)π/2)) and (u, v) = (x, y) turned back by qπ/2.
+    let (q, u, v) = if y >= 0.0 && x > 0.0 {
+        (0, x, y)
+    } else if x <= 0.0 && y > 0.0 {
+        (1, y, -x)
+    } else if y <= 0.0 && x < 0.0 {
+        (2, -x, -y)
+    } else {
+        (3, -y, x)
+    };
+    2 * q + usize::from(v >= u)
 }
 
 /// Per-thread buffers.
@@ -407,7 +466,6 @@ pub fn gather_radiance<const N2: usize>(
     scratch.distance.clear();
     let cos_limit = RADIUS_MAX_THETA_DEGREES.to_radians().cos();
     let (mut min_distance, mut inverse_sum, mut counted) = (f32::INFINITY, 0.0f64, 0u32);
-    let mut sums = RgbCoefficients::<N2>::default();
     let mut horizon = [f32::INFINITY; HORIZON_SECTORS];
     let cos_horizon = HORIZON_THETA_DEGREES.to_radians().cos();
     for j in 0..m {
@@ -432,12 +490,6 @@ pub fn gather_radiance<const N2: usize>(
                 None
             });
             let l = if l.is_finite() { l } else { Rgb::ZERO };
-            let h = &tables.cells[j * n + k];
-            for (ch, s) in sums.channels.iter_mut().enumerate() {
-                for (si, hi) in s.0.iter_mut().zip(h.iter()) {
-                    *si += l[ch] * hi;
-                }
-            }
             scratch.radiance.push(l);
             scratch.distance.push(t);
             if local.z >= cos_limit && t.is_finite() {
@@ -450,6 +502,12 @@ pub fn gather_radiance<const N2: usize>(
                 horizon[sector] = horizon[sector].min(t * sin_t);
             }
         }
+    }
+    let mut sums = RgbCoefficients::<N2>::default();
+    let mut projected = [[0.0f32; MAX_COEFFICIENTS]; 3];
+    tables.project(N2, &scratch.radiance, &mut projected);
+    for (s, p) in sums.channels.iter_mut().zip(&projected) {
+        s.0.copy_from_slice(&p[..N2]);
     }
     let mut g = [[Vec2::ZERO; MAX_COEFFICIENTS]; 3];
     tables.gradient(N2, &scratch.radiance, &scratch.distance, &mut g);
@@ -465,9 +523,13 @@ pub fn gather_radiance<const N2: usize>(
             (*t, *b) = (v.x, v.y);
         }
     }
-    tables.rotation_gradient(N2, &scratch.radiance, &mut g);
     let mut rot_x = RgbCoefficients::<N2>::default();
     let mut rot_y = RgbCoefficients::<N2>::default();
+    if q.rotational {
+        tables.rotation_gradient(N2, &scratch.radiance, &mut g);
+    } else {
+        g = [[Vec2::ZERO; MAX_COEFFICIENTS]; 3];
+    }
     for ((rx, ry), gc) in rot_x
         .channels
         .iter_mut()
@@ -496,6 +558,18 @@ pub fn gather_radiance<const N2: usize>(
 
 #[cfg(test)]
 mod tests {
+
+    /// The comparison-based sector equals ⌊φ / 45°⌋ from atan2 away from the
+    /// sector boundaries.
+    #[test]
+    fn horizon_sector_matches_atan2() {
+        for k in 0..3600 {
+            let phi = (k as f32 + 0.37) * std::f32::consts::TAU / 3600.0;
+            let (y, x) = phi.sin_cos();
+            let expected = ((phi / std::f32::consts::FRAC_PI_4) as usize).min(7);
+            assert_eq!(horizon_sector(2.0 * x, 2.0 * y), expected, "φ = {phi}");
+        }
+    }
     use super::*;
 
     /// With H → cos θ on the cosine-stratified grid the generalised boundary
@@ -507,7 +581,7 @@ mod tests {
         let edges: Vec<f64> = (0..=m)
             .map(|j| ((j as f64 / m as f64).sqrt()).asin())
             .collect();
-        let tables = BoundaryTables::with_basis(&edges, n, |t, _, out| {
+        let tables = BoundaryTables::with_basis(&edges, n, 1, |t, _, out| {
             out.fill(0.0);
             out[0] = t.cos();
         });
@@ -571,7 +645,7 @@ mod tests {
         let edges: Vec<f64> = (0..=m)
             .map(|j| ((j as f64 / m as f64).sqrt()).asin())
             .collect();
-        let tables = BoundaryTables::with_basis(&edges, n, |t, _, out| {
+        let tables = BoundaryTables::with_basis(&edges, n, 1, |t, _, out| {
             out.fill(0.0);
             out[0] = t.cos();
         });
@@ -645,7 +719,7 @@ mod tests {
         let h = 1e-3;
         let mut errors = Vec::new();
         for (m, n) in [(16usize, 48usize), (32, 96), (64, 192)] {
-            let tables = BoundaryTables::hsh(m, n);
+            let tables = BoundaryTables::hsh(m, n, 6);
             // Cell means of L (4 × 4 Gauss–Legendre in sin²θ and φ).
             let rule = gauss_legendre(4);
             let mut cells = Vec::with_capacity(m * n);

@@ -264,6 +264,22 @@ pub fn rotate_z<const N2: usize>(coefficients: &mut Coefficients<N2>, alpha: f32
     rotate_z_pairs(Coefficients::<N2>::BANDS, &mut coefficients.0, &angles);
 }
 
+/// Rotate the three channels about z by the angle α with (cos α, sin α) =
+/// (`cos`, `sin`) (a unit vector; no trigonometry): the multiple angles by
+/// complex multiplication up to the band count, shared by the channels.
+#[inline]
+pub fn rotate_z_rgb_cs<const N2: usize>(c: &mut RgbCoefficients<N2>, cos: f32, sin: f32) {
+    let bands = Coefficients::<N2>::BANDS;
+    let mut angles = [(1.0f32, 0.0f32); MAX_BANDS];
+    for m in 1..bands {
+        let (cp, sp) = angles[m - 1];
+        angles[m] = (cp * cos - sp * sin, cp * sin + sp * cos);
+    }
+    for ch in &mut c.channels {
+        rotate_z_pairs(bands, &mut ch.0, &angles);
+    }
+}
+
 /// Rotate `coefficients[..bands²]` about z by `alpha` in f64 (active, exact).
 pub fn rotate_z_f64(bands: usize, coefficients: &mut [f64], alpha: f64) {
     let angles = multiple_angles(alpha);

@@ -280,7 +280,9 @@ pub fn render_radiance_cache(
     let rc = &settings.radiance;
     let start = Instant::now();
     let materials = material_shading(scene, rc.tolerance, rc.bands);
-    let tables = BoundaryTables::hsh(rc.gather_theta as usize, rc.gather_phi as usize);
+    // Gather tables for the largest band count any material's records use.
+    let max_bands = materials.iter().map(|m| m.bands).max().unwrap_or(2).max(2);
+    let tables = BoundaryTables::hsh(rc.gather_theta as usize, rc.gather_phi as usize, max_bands);
     let bake_seconds = start.elapsed().as_secs_f64();
     let start = Instant::now();
     let ctx = FillContext {
