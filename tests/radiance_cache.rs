@@ -447,3 +447,111 @@ fn same_seed_same_image_for_any_thread_count() {
     assert!(!outputs[0].2.is_empty());
     assert_eq!(outputs[0], outputs[1]);
 }
+
+/// Calibration of the glossy radius scale s(n) (`glossy_radius_scale`): a
+/// record's first-order extrapolation Λ(p₀) + Δp·∇Λ is shaded by lobes of
+/// n bands (Lambertian for n = 2, normalised Phong lobes whose HSH tables
+/// need n bands) and compared with a record gathered at p₀ + Δp, on the
+/// occluder scene (floor under a lit square), at distances d = R/2 and R
+/// (R = ½ min hit distance) in ±t, ±b from four floor points. The RMS
+/// relative error ε_n(d) of the shaded value grows about like d² (second-
+/// order remainder), so the radius at which an n-band record errs as much
+/// as a 2-band one at R is R / s_n with s_n = √(ε_n(R) / ε_2(R)) (printed).
+/// Asserted: with the shipped s(n) the n-band error at its own boundary
+/// R / s(n) is at most 1.5 × the 2-band error at R (the slack covers the
+/// gathers' noise, measured below), i.e. the shipped scale is not too loose.
+#[test]
+fn glossy_radius_scale_keeps_boundary_error() {
+    use radcache::cache::radiance::glossy_radius_scale;
+    let scene = scenes::occluder_scene();
+    let tables = BoundaryTables::hsh(48, 144, 6);
+    let frame = Frame::from_normal(Vec3::Y);
+    let lobes: [(usize, AnyBrdf); 3] = [
+        (2, radcache::brdf::Lambertian::new(Rgb::splat(0.8)).into()),
+        (
+            4,
+            ModifiedPhong::new(Rgb::ZERO, Rgb::splat(0.8), 4.0).into(),
+        ),
+        (
+            6,
+            ModifiedPhong::new(Rgb::ZERO, Rgb::splat(0.8), 10.0).into(),
+        ),
+    ];
+    let wos = [
+        Vec3::Z,
+        Vec3::new(0.707, 0.0, 0.707),
+        Vec3::new(-0.4, 0.55, 0.733).normalize(),
+    ];
+    let bakes: Vec<(usize, HshBrdfTable)> = lobes
+        .iter()
+        .map(|(n, b)| (*n, HshBrdfTable::bake(b, *n)))
+        .collect();
+    // Sums of squared relative errors per (lobe, distance fraction).
+    let fractions = [0.5f32, 1.0];
+    // Σ (S_pred − S_true)² and Σ S_true² per lobe and distance (the two
+    // fractions, then the shipped boundary R / s(n)).
+    let mut sq = vec![[(0.0f64, 0.0f64); 3]; bakes.len()];
+    for p0 in [
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(0.35, 0.0, 0.1),
+        Vec3::new(0.6, 0.0, -0.2),
+        Vec3::new(-0.2, 0.0, 0.45),
+    ] {
+        let g0 = gather6(&scene, &tables, p0, frame, 1);
+        let r = 0.5 * g0.min_distance;
+        let l0 = mean_gather(&scene, &tables, p0, frame, |g| g.coefficients);
+        let gt = mean_gather(&scene, &tables, p0, frame, |g| g.grad_t);
+        let gb = mean_gather(&scene, &tables, p0, frame, |g| g.grad_b);
+        for (axis, sign) in [(0usize, 1.0f32), (0, -1.0), (1, 1.0), (1, -1.0)] {
+            let dir = if axis == 0 { frame.t } else { frame.b } * sign;
+            let extrapolate = |d: f32| {
+                let mut c = l0;
+                let g = if axis == 0 { &gt } else { &gb };
+                for (o, gc) in c.channels.iter_mut().zip(g.channels.iter()) {
+                    for (o, v) in o.0.iter_mut().zip(gc.0.iter()) {
+                        *o += sign * d * v;
+                    }
+                }
+                c
+            };
+            let errors = |table: &HshBrdfTable, d: f32| {
+                let truth = mean_gather(&scene, &tables, p0 + dir * d, frame, |g| g.coefficients);
+                let predicted = extrapolate(d);
+                wos.iter().fold((0.0, 0.0), |(e, t), &wo| {
+                    let (a, b) = (
+                        table.shade::<N2>(wo, &predicted),
+                        table.shade::<N2>(wo, &truth),
+                    );
+                    (e + f64::from((a - b).x).powi(2), t + f64::from(b.x).powi(2))
+                })
+            };
+            for (k, (n, table)) in bakes.iter().enumerate() {
+                let ds = [
+                    fractions[0] * r,
+                    fractions[1] * r,
+                    r / glossy_radius_scale(*n),
+                ];
+                for (acc, d) in sq[k].iter_mut().zip(ds) {
+                    let (e, t) = errors(table, d);
+                    acc.0 += e;
+                    acc.1 += t;
+                }
+            }
+        }
+    }
+    let rel = |(e, t): (f64, f64)| (e / t).sqrt();
+    let base = rel(sq[0][1]);
+    for (k, (n, _)) in bakes.iter().enumerate() {
+        let (half, full, boundary) = (rel(sq[k][0]), rel(sq[k][1]), rel(sq[k][2]));
+        eprintln!(
+            "{n} bands: ε(R/2) {half:.4}, ε(R) {full:.4} (ratio {:.2}); fitted s = {:.2}, shipped s = {:.2} → ε(R/s) {boundary:.4}",
+            full / half.max(1e-9),
+            (full / base).sqrt(),
+            glossy_radius_scale(*n),
+        );
+        assert!(
+            boundary <= 1.5 * base,
+            "{n} bands: error at the scaled boundary {boundary} vs the 2-band error {base}"
+        );
+    }
+}

@@ -18,9 +18,16 @@
 //! `s(n) = sqrt(n / 2)` ([`glossy_radius_scale`]): a glossy lobe resolves
 //! angular detail ~π/n of the incident field, which changes faster under
 //! translation than the cos-weighted integral a 2-band (diffuse) record
-//! serves. √n (records grow ∝ n rather than n²) is a heuristic choice, not
-//! yet calibrated against measured interpolation error (known issue). Only
-//! the distance term tightens: rotation is exact.
+//! serves. √n (records grow ∝ n rather than n²) is a conservative choice:
+//! the calibration test (`tests/radiance_cache.rs`,
+//! `glossy_radius_scale_keeps_boundary_error`) measures the first-order
+//! extrapolation error of records shaded by lobes of 2, 4 and 6 bands on an
+//! occluder scene; it grows like d² for all of them, but the glossy lobes'
+//! relative error at a given d is *lower* than the Lambertian one (fitted
+//! s ≈ 0.8), so √(n/2) over-tightens there. On `roughness_spheres` s = 1
+//! changes the record count by 1 % and relMSE by 0.03 % (radii are mostly
+//! set by the pixel-footprint clamps), so the shipped scale stays until a
+//! scene shows otherwise. Only the distance term tightens: rotation is exact.
 //!
 //! # Lookup (interpolation)
 //! A record k serves a query (p, frame, bands B, depth d) if it was gathered
