@@ -22,7 +22,7 @@ use radcache::integrators::{render_with, render_with_report, IntegratorKind};
 use radcache::math::Frame;
 use radcache::scene::description::{Material, PunctualLight};
 use radcache::scene::{Scene, SceneOptions};
-use radcache::settings::{CacheSettings, RadianceSettings, RenderSettings};
+use radcache::settings::{CacheSettings, RadianceSettings, RenderSettings, RotationMode};
 use radcache::stats::Counters;
 
 const N2: usize = 36; // 6 bands
@@ -426,26 +426,30 @@ fn non_cacheable_material_falls_back_to_path_tracing() {
     assert_eq!(pt.image.pixels, rc.image.pixels);
 }
 
-/// Same seed, 1 and 2 threads: bit-identical images, records and counters.
+/// Same seed, 1 and 2 threads: bit-identical images, records and counters,
+/// with either rotation mode.
 #[test]
 fn same_seed_same_image_for_any_thread_count() {
     let scene = glossy_floor_scene(0.5);
-    let mut s = settings(40, 4, IntegratorKind::RadianceCache);
     let camera = scene.camera(None, 40, 40).unwrap();
-    let mut outputs = Vec::new();
-    for threads in [1usize, 2] {
-        s.threads = Some(threads);
-        let (out, report) = render_with_report(&scene, &camera, &s, false);
-        let report = report.and_then(|r| r.into_radiance()).unwrap();
-        outputs.push((
-            out.image.pixels,
-            out.counters,
-            report.cache.records,
-            report.cache.data,
-        ));
+    for rotation in [RotationMode::Exact, RotationMode::Gradient] {
+        let mut s = settings(40, 4, IntegratorKind::RadianceCache);
+        s.radiance.rotation = rotation;
+        let mut outputs = Vec::new();
+        for threads in [1usize, 2] {
+            s.threads = Some(threads);
+            let (out, report) = render_with_report(&scene, &camera, &s, false);
+            let report = report.and_then(|r| r.into_radiance()).unwrap();
+            outputs.push((
+                out.image.pixels,
+                out.counters,
+                report.cache.records,
+                report.cache.data,
+            ));
+        }
+        assert!(!outputs[0].2.is_empty());
+        assert_eq!(outputs[0], outputs[1], "{rotation:?}");
     }
-    assert!(!outputs[0].2.is_empty());
-    assert_eq!(outputs[0], outputs[1]);
 }
 
 /// Calibration of the glossy radius scale s(n) (`glossy_radius_scale`): a
