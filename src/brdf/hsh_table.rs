@@ -214,8 +214,44 @@ impl Rule {
     }
 }
 
-/// f_i(wo) for all 100 coefficients and ‖f cos‖² per channel.
-fn project_at(brdf: &AnyBrdf, wo: Vec3, rule: &Rule) -> ([[f64; MAX_COEFFICIENTS]; 3], [f64; 3]) {
+/// Whether f(wo, wi) = f(wo', wi') under the reflection y → −y (checked at
+/// fixed pseudo-random direction pairs to 1e-4 relative, as
+/// [`is_isotropic`]). An isotropic BRDF with this symmetry is even in φi at
+/// φo = 0, so its projection there needs only φi ∈ (0, π).
+pub fn is_mirror_symmetric(brdf: &AnyBrdf) -> bool {
+    let mut state = 0x85eb_ca6bu32;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        state as f32 / u32::MAX as f32
+    };
+    let dir = |a: f32, b: f32| {
+        let z = 0.1 + 0.85 * a;
+        let r = (1.0 - z * z).sqrt();
+        let phi = 2.0 * std::f32::consts::PI * b;
+        Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    };
+    let mirror = |v: Vec3| Vec3::new(v.x, -v.y, v.z);
+    (0..24).all(|_| {
+        let (wo, wi) = (dir(next(), next()), dir(next(), next()));
+        let (f0, f1) = (brdf.eval(wo, wi), brdf.eval(mirror(wo), mirror(wi)));
+        let scale = f0.max_element().max(f1.max_element()).max(1e-6);
+        (f0 - f1).abs().max_element() <= 1e-4 * scale
+    })
+}
+
+/// f_i(wo) for all 100 coefficients and ‖f cos‖² per channel. `even`: f is
+/// even in φi (wo in the xz-plane, an isotropic mirror-symmetric BRDF), so
+/// only the nodes with φ < π are evaluated, their cosine sums doubled and
+/// the sine sums (odd in φ) zero — the same quadrature, half the work (the
+/// nodes φ_k = 2π(k + ½)/N pair as φ and 2π − φ).
+fn project_at(
+    brdf: &AnyBrdf,
+    wo: Vec3,
+    rule: &Rule,
+    even: bool,
+) -> ([[f64; MAX_COEFFICIENTS]; 3], [f64; 3]) {
     let mut c = [[0.0f64; MAX_COEFFICIENTS]; 3];
     let mut norm2 = [0.0f64; 3];
     let orders: [i64; MAX_COEFFICIENTS] = std::array::from_fn(order_of);
@@ -223,19 +259,24 @@ fn project_at(brdf: &AnyBrdf, wo: Vec3, rule: &Rule) -> ([[f64; MAX_COEFFICIENTS
         // Per channel: Σ_k g_k (cos mφ_k, sin mφ_k) · w_φ.
         let mut fourier = [[(0.0f64, 0.0f64); MAX_BANDS]; 3];
         let ring = &rule.directions[r * rule.phi_count..(r + 1) * rule.phi_count];
+        let (nodes, multiplicity) = if even && rule.phi_count % 2 == 0 {
+            (rule.phi_count / 2, 2.0)
+        } else {
+            (rule.phi_count, 1.0)
+        };
         let mut any = false;
-        for (d, trig) in ring.iter().zip(&rule.trig) {
+        for (d, trig) in ring[..nodes].iter().zip(&rule.trig) {
             let f = brdf.eval(wo, d.as_vec3());
             if f == Rgb::ZERO {
                 continue;
             }
             any = true;
             for ch in 0..3 {
-                let g = f64::from(f[ch]) * d.z * rule.phi_weight;
+                let g = f64::from(f[ch]) * d.z * rule.phi_weight * multiplicity;
                 if g == 0.0 {
                     continue;
                 }
-                norm2[ch] += w_mu * g * g / rule.phi_weight;
+                norm2[ch] += w_mu * g * g / (rule.phi_weight * multiplicity);
                 for (acc, &(cm, sm)) in fourier[ch].iter_mut().zip(trig) {
                     acc.0 += g * cm;
                     acc.1 += g * sm;
@@ -244,6 +285,13 @@ fn project_at(brdf: &AnyBrdf, wo: Vec3, rule: &Rule) -> ([[f64; MAX_COEFFICIENTS
         }
         if !any {
             continue;
+        }
+        if nodes < rule.phi_count {
+            for channel in &mut fourier {
+                for f in channel.iter_mut() {
+                    f.1 = 0.0;
+                }
+            }
         }
         let a = &rule.legendre[r * MAX_COEFFICIENTS..(r + 1) * MAX_COEFFICIENTS];
         for ch in 0..3 {
@@ -321,12 +369,14 @@ fn project_nodes(
         quadrature
     };
     let rule = Rule::new(q);
+    // φo = 0 for isotropic tables: wo in the xz-plane.
+    let even = phi_bins == 1 && is_mirror_symmetric(brdf);
     (0..thetas.len() * phi_bins)
         .into_par_iter()
         .map(|node| {
             let (t, p) = (thetas[node / phi_bins], phi_node(node % phi_bins, phi_bins));
             let wo = DVec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos()).as_vec3();
-            project_at(brdf, wo, &rule)
+            project_at(brdf, wo, &rule, even)
         })
         .collect()
 }
@@ -377,7 +427,7 @@ fn truncation_errors(
 /// for 1..=10 bands, per channel (default quadrature; for tests and reports).
 pub fn truncation_errors_at(brdf: &AnyBrdf, wo: Vec3) -> [[f64; MAX_BANDS]; 3] {
     let rule = Rule::new(QUADRATURE_DEFAULT);
-    let (c, norm2) = project_at(brdf, wo, &rule);
+    let (c, norm2) = project_at(brdf, wo, &rule, false);
     let mut out = [[0.0; MAX_BANDS]; 3];
     for ((o, coefficients), &total) in out.iter_mut().zip(&c).zip(&norm2) {
         let mut captured = 0.0;
@@ -704,6 +754,39 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 #[cfg(test)]
 mod tests {
 
+    /// The half-range projection of mirror-symmetric isotropic BRDFs at
+    /// φo = 0 equals the full one (the f32 BRDF values at φ and −φ differ by
+    /// rounding only: 1e-6 relative). Anisotropic Ward (axis-aligned lobes)
+    /// is mirror-symmetric but not isotropic: its tables keep all φo bins
+    /// and the full range.
+    #[test]
+    fn half_range_projection_equals_full_range() {
+        use crate::brdf::{GgxConductor, ModifiedPhong, Ward};
+        let rule = Rule::new(Quadrature { mu: 24, phi: 48 });
+        let brdfs: [AnyBrdf; 2] = [
+            ModifiedPhong::new(Rgb::splat(0.2), Rgb::splat(0.5), 20.0).into(),
+            GgxConductor::new(Rgb::new(0.9, 0.6, 0.3), 0.3).into(),
+        ];
+        for brdf in &brdfs {
+            assert!(is_isotropic(brdf) && is_mirror_symmetric(brdf));
+            let wo = Vec3::new(0.6, 0.0, 0.8);
+            let (full, n_full) = project_at(brdf, wo, &rule, false);
+            let (half, n_half) = project_at(brdf, wo, &rule, true);
+            for ch in 0..3 {
+                let scale = full[ch].iter().map(|v| v * v).sum::<f64>().sqrt();
+                for i in 0..MAX_COEFFICIENTS {
+                    assert!(
+                        (full[ch][i] - half[ch][i]).abs() <= 1e-6 * scale,
+                        "coefficient {i}"
+                    );
+                }
+                assert!((n_full[ch] - n_half[ch]).abs() <= 1e-6 * n_full[ch]);
+            }
+        }
+        let ward: AnyBrdf = Ward::new(Rgb::splat(0.1), Rgb::splat(0.4), 0.15, 0.4).into();
+        assert!(is_mirror_symmetric(&ward) && !is_isotropic(&ward));
+    }
+
     /// The ring-factored projection equals the direct sum Σ_nodes w g H_i
     /// (the same quadrature) to round-off, for an isotropic and an
     /// anisotropic BRDF at an oblique wo.
@@ -719,7 +802,7 @@ mod tests {
         ];
         let wo = Vec3::new(0.5, 0.2, 0.84).normalize();
         for brdf in &brdfs {
-            let (c, norm2) = project_at(brdf, wo, &rule);
+            let (c, norm2) = project_at(brdf, wo, &rule, false);
             let mut direct = [[0.0f64; MAX_COEFFICIENTS]; 3];
             let mut direct_norm = [0.0f64; 3];
             let mut h = [0.0f64; MAX_COEFFICIENTS];
