@@ -578,18 +578,8 @@ mod tests {
     #[test]
     fn cos_basis_reduces_to_ward_heckbert() {
         let (m, n) = (6usize, 10usize);
-        let edges: Vec<f64> = (0..=m)
-            .map(|j| ((j as f64 / m as f64).sqrt()).asin())
-            .collect();
-        let tables = BoundaryTables::with_basis(&edges, n, 1, |t, _, out| {
-            out.fill(0.0);
-            out[0] = t.cos();
-        });
-        let mut state = 12345u32;
-        let mut rnd = || {
-            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            (state >> 8) as f32 / (1u32 << 24) as f32
-        };
+        let (edges, tables) = cos_tables(m, n);
+        let mut rnd = lcg(12345);
         let radiance: Vec<Rgb> = (0..m * n).map(|_| Rgb::new(rnd(), rnd(), rnd())).collect();
         let distance: Vec<f32> = (0..m * n).map(|_| 0.5 + 3.0 * rnd()).collect();
         let mut g = [[Vec2::ZERO; MAX_COEFFICIENTS]; 3];
@@ -623,15 +613,40 @@ mod tests {
                 }
             }
         }
+        assert_dc_matches(&g, &wh);
+    }
+
+    /// Cosine-stratified M × N edges and tables with the basis H_0 → cos θ.
+    fn cos_tables(m: usize, n: usize) -> (Vec<f64>, BoundaryTables) {
+        let edges: Vec<f64> = (0..=m)
+            .map(|j| ((j as f64 / m as f64).sqrt()).asin())
+            .collect();
+        let tables = BoundaryTables::with_basis(&edges, n, 1, |t, _, out| {
+            out.fill(0.0);
+            out[0] = t.cos();
+        });
+        (edges, tables)
+    }
+
+    /// A fixed pseudo-random stream in [0, 1) (LCG).
+    fn lcg(mut state: u32) -> impl FnMut() -> f32 {
+        move || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 8) as f32 / (1u32 << 24) as f32
+        }
+    }
+
+    /// Coefficient 0 of `g` (per channel, xy) equals `expected` to 1e-4 of
+    /// its scale: f32 tables and sums (~1e-6 relative); Gauss–Legendre with
+    /// 12 nodes is exact to 1e-12 for these smooth integrands.
+    fn assert_dc_matches(g: &[[Vec2; MAX_COEFFICIENTS]; 3], expected: &[[f64; 2]; 3]) {
         for ch in 0..3 {
-            let (a, b) = (g[ch][0], wh[ch]);
+            let (a, b) = (g[ch][0], expected[ch]);
             let scale = b[0].abs().max(b[1].abs()).max(1e-3);
-            // f32 tables and sums: ~1e-6 relative; GL with 12 nodes is exact
-            // to 1e-12 for these smooth integrands.
             assert!(
                 ((a.x as f64 - b[0]).abs() / scale) < 1e-4
                     && ((a.y as f64 - b[1]).abs() / scale) < 1e-4,
-                "channel {ch}: generalised {a} vs Ward–Heckbert {b:?}"
+                "channel {ch}: tables {a} vs closed form {b:?}"
             );
         }
     }
@@ -642,18 +657,8 @@ mod tests {
     #[test]
     fn cos_basis_rotation_reduces_to_irradiance_rotational_gradient() {
         let (m, n) = (6usize, 10usize);
-        let edges: Vec<f64> = (0..=m)
-            .map(|j| ((j as f64 / m as f64).sqrt()).asin())
-            .collect();
-        let tables = BoundaryTables::with_basis(&edges, n, 1, |t, _, out| {
-            out.fill(0.0);
-            out[0] = t.cos();
-        });
-        let mut state = 777u32;
-        let mut rnd = || {
-            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            (state >> 8) as f32 / (1u32 << 24) as f32
-        };
+        let (edges, tables) = cos_tables(m, n);
+        let mut rnd = lcg(777);
         let radiance: Vec<Rgb> = (0..m * n).map(|_| Rgb::new(rnd(), rnd(), rnd())).collect();
         let mut g = [[Vec2::ZERO; MAX_COEFFICIENTS]; 3];
         tables.rotation_gradient(1, &radiance, &mut g);
@@ -673,16 +678,7 @@ mod tests {
                 }
             }
         }
-        for ch in 0..3 {
-            let (a, b) = (g[ch][0], expected[ch]);
-            let scale = b[0].abs().max(b[1].abs()).max(1e-3);
-            // f32 tables and sums (~1e-6); GL with 12 nodes is exact to 1e-12.
-            assert!(
-                ((a.x as f64 - b[0]).abs() / scale) < 1e-4
-                    && ((a.y as f64 - b[1]).abs() / scale) < 1e-4,
-                "channel {ch}: edge form {a} vs cell form {b:?}"
-            );
-        }
+        assert_dc_matches(&g, &expected);
     }
 
     /// The rotational gradient of cell-constant radiance against central
