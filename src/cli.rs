@@ -198,6 +198,11 @@ pub struct RenderOptions {
     /// Radiance cache: how records are rotated into a tilted query frame.
     #[arg(long, value_enum, default_value_t = settings::RotationMode::Exact)]
     pub rotation: settings::RotationMode,
+    /// Radiance cache: estimates (light sample + BRDF continuation) per camera-path
+    /// vertex the cache does not serve (path-traced materials, specular remainders).
+    #[arg(long, value_name = "K", default_value_t = settings::DEFAULT_RADIANCE_VERTEX_SAMPLES,
+          value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub vertex_samples: u32,
     /// BRDF library and data folders: the global `--brdfs` / `--data`, filled in by `commands::run`.
     #[arg(skip)]
     pub library: crate::scene::LibraryLocation,

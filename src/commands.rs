@@ -113,6 +113,7 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
             bands: options.bands,
             tolerance: options.tolerance,
             rotation: options.rotation,
+            vertex_samples: options.vertex_samples,
             ..crate::settings::RadianceSettings::default()
         },
         ..RenderSettings::default()

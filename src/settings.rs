@@ -60,6 +60,13 @@ pub const DEFAULT_RADIANCE_GATHER_THETA: u32 = DEFAULT_CACHE_GATHER_THETA;
 pub const DEFAULT_RADIANCE_GATHER_PHI: u32 = DEFAULT_CACHE_GATHER_PHI;
 /// Relative L2 tolerance of a material's HSH projection (issue 4: 5 %).
 pub const DEFAULT_RADIANCE_TOLERANCE: f64 = 0.05;
+
+/// Radiance cache: light samples and BRDF continuations per camera-path
+/// vertex whose BRDF the cache does not serve (integrators/radiance_cache.rs,
+/// "Vertex splitting"). Measured on the five validate scenes (README): k = 2
+/// has the lowest error × time or within 15 % of it on each; k = 4 wins on
+/// the two sphere scenes and loses 20–90 % on the others.
+pub const DEFAULT_RADIANCE_VERTEX_SAMPLES: u32 = 2;
 /// BRDF samples the overture follows from a non-cached camera hit to place
 /// depth-2 records on the surfaces it reflects.
 pub const DEFAULT_RADIANCE_PROBES: u32 = 4;
@@ -88,6 +95,8 @@ pub struct RadianceSettings {
     pub bands: Option<usize>,
     pub probes: u32,
     pub rotation: RotationMode,
+    /// Estimates per camera-path vertex the cache does not serve.
+    pub vertex_samples: u32,
 }
 
 impl Default for RadianceSettings {
@@ -99,6 +108,7 @@ impl Default for RadianceSettings {
             bands: None,
             probes: DEFAULT_RADIANCE_PROBES,
             rotation: RotationMode::Exact,
+            vertex_samples: DEFAULT_RADIANCE_VERTEX_SAMPLES,
         }
     }
 }

@@ -282,12 +282,14 @@ fn converges_to_path_tracer_on_default_scene() {
     );
     let pt_err = compare(&pt.image, &reference).unwrap().relmse;
     let mut errors = Vec::new();
-    for quality in [1.0f32, 2.0] {
+    for (quality, strata) in [(1.0f32, 1u32), (2.0, 2)] {
         let mut s = settings(width, 64, IntegratorKind::RadianceCache);
         s.cache = CacheSettings {
             quality,
             ..CacheSettings::default()
         };
+        s.radiance.gather_theta *= strata;
+        s.radiance.gather_phi *= strata;
         let out = render_with(&scene, &camera, &s, false);
         let m = compare(&out.image, &reference).unwrap();
         eprintln!(
@@ -385,11 +387,8 @@ fn low_band_counts_degrade_gracefully() {
 }
 
 /// A scene whose only material is too sharp to cache and has no Lambertian
-/// part (a GGX conductor, α = 0.02) under an environment: no records are
-/// made, and the radiance cache's image is the path tracer's, bit for bit
-/// (same sampler streams, same estimator).
-#[test]
-fn non_cacheable_material_falls_back_to_path_tracing() {
+/// part (a GGX conductor, α = 0.02) under an environment.
+fn sharp_scene() -> Scene {
     let mut desc = scenes::description(scenes::camera_at(Vec3::new(0.0, 0.5, 3.0), 40.0));
     desc.materials.push(Material {
         metallic: 1.0,
@@ -402,8 +401,16 @@ fn non_cacheable_material_falls_back_to_path_tracing() {
         .map(|t| t.map(|v| v * 0.4 + Vec3::new(0.0, 0.4, 0.0)))
         .collect();
     scenes::push_flat(&mut desc.mesh, &sphere, 0);
-    let scene = Scene::from_description(Path::new("sharp"), desc, None);
     let _ = GgxConductor::new(Rgb::ONE, 0.02); // the model the glTF material maps to
+    Scene::from_description(Path::new("sharp"), desc, None)
+}
+
+/// On [`sharp_scene`] no records are made, and without vertex splitting the
+/// radiance cache's image is the path tracer's, bit for bit (same sampler
+/// streams, same estimator).
+#[test]
+fn non_cacheable_material_falls_back_to_path_tracing() {
+    let scene = sharp_scene();
     let camera = scene.camera(None, 32, 32).unwrap();
     let pt = render_with(
         &scene,
@@ -411,12 +418,9 @@ fn non_cacheable_material_falls_back_to_path_tracing() {
         &settings(32, 16, IntegratorKind::Path),
         false,
     );
-    let (rc, report) = render_with_report(
-        &scene,
-        &camera,
-        &settings(32, 16, IntegratorKind::RadianceCache),
-        false,
-    );
+    let mut s = settings(32, 16, IntegratorKind::RadianceCache);
+    s.radiance.vertex_samples = 1;
+    let (rc, report) = render_with_report(&scene, &camera, &s, false);
     let report = report.and_then(|r| r.into_radiance()).unwrap();
     assert_eq!(report.cache.records.len(), 0);
     assert_eq!(
@@ -424,6 +428,44 @@ fn non_cacheable_material_falls_back_to_path_tracing() {
         "α = 0.02 must not be cacheable"
     );
     assert_eq!(pt.image.pixels, rc.image.pixels);
+}
+
+/// Vertex splitting on [`sharp_scene`] (path traced everywhere, so the
+/// split is all the cache integrator changes): k = 1, 4 estimates per camera
+/// vertex at 16 spp against a 1024-spp path-traced reference of another
+/// seed. Splitting is unbiased — the mean luminance stays within 1 % (the
+/// 16-spp images' mean over 1,024 pixels; measured ≤ 0.03 %) — and the
+/// error falls by a fifth at least (measured 6.0e-4 → 4.0e-4: what remains
+/// is the antialiasing's variance, which splitting does not touch; without
+/// the extra estimates the ratio would be 1).
+#[test]
+fn vertex_splitting_is_unbiased_and_lowers_the_error() {
+    let scene = sharp_scene();
+    let camera = scene.camera(None, 32, 32).unwrap();
+    let mut rs = settings(32, 1024, IntegratorKind::Path);
+    rs.seed = 99;
+    let reference = render_with(&scene, &camera, &rs, false).image;
+    let mut errors = Vec::new();
+    for k in [1u32, 4] {
+        let mut s = settings(32, 16, IntegratorKind::RadianceCache);
+        s.radiance.vertex_samples = k;
+        let out = render_with(&scene, &camera, &s, false);
+        let m = compare(&out.image, &reference).unwrap();
+        eprintln!(
+            "k = {k}: relMSE {:.3e}, lum ratio {:.4}",
+            m.relmse, m.lum_ratio
+        );
+        assert!(
+            (m.lum_ratio - 1.0).abs() < 0.01,
+            "k = {k}: mean luminance off by {}",
+            m.lum_ratio - 1.0
+        );
+        errors.push(m.relmse);
+    }
+    assert!(
+        errors[1] < 0.8 * errors[0],
+        "splitting did not lower the error: {errors:?}"
+    );
 }
 
 /// Same seed, 1 and 2 threads: bit-identical images, records and counters,

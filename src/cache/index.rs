@@ -25,7 +25,8 @@ struct Node {
     count: u32,
 }
 
-/// BVH over spheres (centre, radius).
+/// BVH over spheres (centre, radius), each with an id. After the build the
+/// spheres are stored in leaf order, so a leaf's spheres are contiguous.
 #[derive(Clone, Debug, Default)]
 pub struct SphereIndex {
     nodes: Vec<Node>,
@@ -35,9 +36,16 @@ pub struct SphereIndex {
 }
 
 impl SphereIndex {
-    /// Build over the spheres (deterministic: ties broken by index).
+    /// Build over the spheres, ids 0..n (deterministic: ties broken by index).
     pub fn build(centers: Vec<Vec3>, radii: Vec<f32>) -> SphereIndex {
+        let ids = (0..centers.len() as u32).collect();
+        Self::build_with_ids(ids, centers, radii)
+    }
+
+    /// Build over the spheres; queries report `ids[i]` for sphere i.
+    pub fn build_with_ids(ids: Vec<u32>, centers: Vec<Vec3>, radii: Vec<f32>) -> SphereIndex {
         debug_assert_eq!(centers.len(), radii.len());
+        debug_assert_eq!(centers.len(), ids.len());
         let mut index = SphereIndex {
             nodes: Vec::new(),
             order: (0..centers.len() as u32).collect(),
@@ -53,6 +61,20 @@ impl SphereIndex {
             });
             index.split(0, 0, index.order.len());
         }
+        // Leaf order: `order[k]` becomes the id of the k-th stored sphere.
+        let centers = index
+            .order
+            .iter()
+            .map(|&i| index.centers[i as usize])
+            .collect();
+        let radii = index
+            .order
+            .iter()
+            .map(|&i| index.radii[i as usize])
+            .collect();
+        index.order = index.order.iter().map(|&i| ids[i as usize]).collect();
+        index.centers = centers;
+        index.radii = radii;
         index
     }
 
@@ -134,11 +156,15 @@ impl SphereIndex {
                 continue;
             }
             if node.count > 0 {
-                let first = node.first as usize;
-                for &i in &self.order[first..first + node.count as usize] {
-                    let r = self.radii[i as usize] + radius;
-                    if (self.centers[i as usize] - p).length_squared() < r * r {
-                        f(i);
+                let range = node.first as usize..(node.first + node.count) as usize;
+                for ((&id, &c), &r) in self.order[range.clone()]
+                    .iter()
+                    .zip(&self.centers[range.clone()])
+                    .zip(&self.radii[range])
+                {
+                    let r = r + radius;
+                    if (c - p).length_squared() < r * r {
+                        f(id);
                     }
                 }
             } else if top + 2 <= STACK {

@@ -344,8 +344,10 @@ fn visit_pixel(
         }
     }
     let footprint = pixel_footprint(camera, x, y, hit.p, ng);
+    // The floor is on the support R/κ (the radiance cache's module doc,
+    // "Radius"): no gaps between pixel-centre sites at any κ.
     let (r_min, r_max) = (
-        c.min_radius_pixels * footprint,
+        c.quality * c.min_radius_pixels * footprint,
         c.max_radius_pixels * footprint,
     );
     let mut grad_t = g.grad_t;

@@ -12,9 +12,15 @@
 //!
 //! # Radius
 //! As the irradiance cache (`overture.rs`): R = ½ min hit distance (rays
-//! ≤ 80° from n), gradient limiting R ≤ λ₀/‖∇λ₀‖ per channel, the
-//! [R_min, R_max] pixel-footprint clamp (gradients scaled when R is raised),
-//! neighbour clamping at merge. Then R is divided by the glossiness factor
+//! ≤ 80° from n), gradient limiting R ≤ λ₀/‖∇λ₀‖ per channel, divided by
+//! the glossiness factor s(n) below, then clamped to [κ R_min, R_max / s(n)]
+//! (R_min, R_max in pixel footprints; gradients scaled when R is raised) and
+//! neighbour-clamped at merge. The floor is on the *support* R/κ: a record
+//! covers at least R_min of the image at any quality κ and band count, so
+//! raising κ or the band count never leaves gaps between the overture's
+//! pixel-centre sites that the jittered final samples would miss (measured
+//! on the default scene at 64²: with the floor on R instead, the final hit
+//! rate fell from 0.98 to 0.72 at κ = 4). The glossiness factor is
 //! `s(n) = sqrt(n / 2)` ([`glossy_radius_scale`]): a glossy lobe resolves
 //! angular detail ~π/n of the incident field, which changes faster under
 //! translation than the cos-weighted integral a 2-band (diffuse) record
@@ -53,6 +59,10 @@
 //!   Measured at equal settings (README): same error, slightly cheaper
 //!   lookups; exact stays the default (its per-lookup error is far lower and
 //!   it needs no extra storage).
+//!
+//! # Index
+//! One sphere index per record depth: a query visits only records that can
+//! serve it (the depth test was the first rejection in a shared index).
 //!
 //! # Determinism
 //! As in the irradiance cache: tile-local buffers merged in tile order.
@@ -188,7 +198,9 @@ impl RadianceRecord {
 pub struct RadianceCache {
     pub records: Vec<RadianceRecord>,
     pub data: Vec<f32>,
-    pub index: SphereIndex,
+    /// One index per record depth (`indices[d − 1]`): a query reads only the
+    /// records of its own depth.
+    pub indices: Vec<SphereIndex>,
     pub min_quality: f32,
     pub use_gradients: bool,
     /// Exact rotation or the first-order rotational-gradient update; with
@@ -207,13 +219,31 @@ pub struct RadianceLookupCounters {
 impl RadianceCache {
     pub fn rebuild_index(&mut self, min_quality: f32) {
         self.min_quality = min_quality;
-        self.index = SphereIndex::build(
-            self.records.iter().map(|r| r.p).collect(),
-            self.records
-                .iter()
-                .map(|r| r.radius / min_quality)
-                .collect(),
-        );
+        let depths = self.records.iter().map(|r| r.depth).max().unwrap_or(0) as usize;
+        self.indices = (1..=depths)
+            .map(|d| {
+                let ids: Vec<u32> = (0..self.records.len() as u32)
+                    .filter(|&i| self.records[i as usize].depth as usize == d)
+                    .collect();
+                let centers = ids.iter().map(|&i| self.records[i as usize].p).collect();
+                let radii = ids
+                    .iter()
+                    .map(|&i| self.records[i as usize].radius / min_quality)
+                    .collect();
+                SphereIndex::build_with_ids(ids, centers, radii)
+            })
+            .collect();
+    }
+
+    /// Calls `f` for the indexed records of `depth` whose sphere holds `p`.
+    #[inline]
+    fn for_each_at<F: FnMut(&RadianceRecord)>(&self, p: Vec3, depth: u8, mut f: F) {
+        if let Some(index) = (depth as usize)
+            .checked_sub(1)
+            .and_then(|d| self.indices.get(d))
+        {
+            index.for_each_overlapping(p, 0.0, |i| f(&self.records[i as usize]));
+        }
     }
 
     /// Floats per record per band² in the arena: Λ, ∂Λ/∂t, ∂Λ/∂b (× 3
@@ -302,8 +332,7 @@ impl RadianceCache {
                 weight += w;
             }
         };
-        self.index
-            .for_each_overlapping(p, 0.0, |i| visit(&self.records[i as usize]));
+        self.for_each_at(p, depth, &mut visit);
         (sum, weight)
     }
 
@@ -350,8 +379,7 @@ impl RadianceCache {
                 }
             }
         };
-        self.index
-            .for_each_overlapping(p, 0.0, |i| visit(&self.records[i as usize]));
+        self.for_each_at(p, depth, &mut visit);
         extra.iter().for_each(visit);
         (weight, reach)
     }
@@ -360,7 +388,11 @@ impl RadianceCache {
     pub fn memory_bytes(&self) -> usize {
         self.records.len() * std::mem::size_of::<RadianceRecord>()
             + self.data.len() * 4
-            + self.index.memory_bytes()
+            + self
+                .indices
+                .iter()
+                .map(SphereIndex::memory_bytes)
+                .sum::<usize>()
     }
 
     /// Record count per band count (index = bands).
@@ -708,7 +740,16 @@ fn visit_site(
                 }
             }
         }
-        let (r_min, r_max) = (c.min_radius_pixels * site.footprint, c.max_radius_pixels * site.footprint);
+        // The glossy tightening first, then the pixel-footprint floor on the
+        // support R/κ the overture's metric gives the record (module doc,
+        // "Radius"): a record never covers less than R_min of the image,
+        // whatever κ and the band count.
+        let scale = glossy_radius_scale(site.bands);
+        radius /= scale;
+        let (r_min, r_max) = (
+            metric.quality * c.min_radius_pixels * site.footprint,
+            c.max_radius_pixels * site.footprint / scale,
+        );
         let (mut gt, mut gb) = (g.grad_t, g.grad_b);
         if radius < r_min {
             let scale = (radius / r_min).max(0.0);
@@ -719,7 +760,7 @@ fn visit_site(
             }
             radius = r_min;
         }
-        radius = radius.min(r_max) / glossy_radius_scale(site.bands);
+        radius = radius.min(r_max.max(r_min));
         let offset = out.data.len() as u32;
         let blocks = [&g.coefficients, &gt, &gb, &g.rot_x, &g.rot_y];
         for block in &blocks[..RadianceCache::blocks(cache.rotation) / 3] {

@@ -13,7 +13,7 @@
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 
-use super::path::{trace_path, PathParams, PathState, Split};
+use super::path::{trace_camera, PathParams, Split, Vertex};
 use crate::cache::overture::{fill, FillReport};
 use crate::cache::{lambertian_part, IrradianceCache, LookupCounters, Metric};
 use crate::camera::PerspectiveCamera;
@@ -38,21 +38,16 @@ pub struct IrradianceCacheIntegrator<'a> {
 
 impl Integrator for IrradianceCacheIntegrator<'_> {
     fn li(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, counters: &mut Counters) -> Rgb {
-        let state = PathState::camera(ray.origin);
-        let (l, _) = trace_path(scene, self.params, ray, state, sampler, counters, |v, _| {
+        let hook = |v: &Vertex, _: &mut Sampler, _: &mut Counters| {
             if v.depth != 1 {
                 return None;
             }
             let (lambertian, exact) = lambertian_part(v.brdf, v.wo)?;
             let e = self.cache.lookup(v.hit.p, v.frame.n, &self.metric);
             self.lookups.count(e.is_some());
-            Some(Split {
-                radiance: lambertian * e?,
-                lambertian,
-                exact,
-            })
-        });
-        l
+            Some(Split::cached(lambertian * e?, lambertian, exact))
+        };
+        trace_camera(scene, self.params, ray, sampler, counters, hook)
     }
 }
 

@@ -87,6 +87,22 @@ pub struct Split {
     pub lambertian: Rgb,
     /// True when f_r is exactly that Lambertian part (nothing to continue).
     pub exact: bool,
+    /// Factor on this vertex's own light sample and BRDF continuation: 1,
+    /// or 1/k when the hook split the vertex into k estimates and put the
+    /// other k − 1 (already divided by k) into `radiance`.
+    pub weight: f32,
+}
+
+impl Split {
+    /// A cached Lambertian part (weight 1).
+    pub fn cached(radiance: Rgb, lambertian: Rgb, exact: bool) -> Split {
+        Split {
+            radiance,
+            lambertian,
+            exact,
+            weight: 1.0,
+        }
+    }
 }
 
 /// Shading frame and geometric normal of a hit, flipped toward the incoming ray
@@ -108,29 +124,115 @@ pub fn shading_frame(hit: &SurfaceHit, double_sided: bool) -> (Frame, Vec3) {
     }
 }
 
+/// Next-event estimation at a vertex: one light sample (`u_light`: position
+/// on the light in components 0–1, light choice in 2), MIS-weighted against
+/// the BRDF (power heuristic), with unit throughput.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn direct_light(
+    scene: &Scene,
+    hit: &SurfaceHit,
+    frame: &Frame,
+    ng: Vec3,
+    wo: Vec3,
+    brdf: &AnyBrdf,
+    u_light: [f32; 4],
+    counters: &mut Counters,
+) -> Rgb {
+    let Some(ls) = scene.lights.sample(
+        hit.p,
+        ng,
+        &scene.materials,
+        &scene.textures,
+        u_light[2],
+        Vec2::new(u_light[0], u_light[1]),
+    ) else {
+        return Rgb::ZERO;
+    };
+    let wi = frame.to_local(ls.wi_world);
+    let (f, pdf_brdf) = brdf.eval_pdf(wo, wi);
+    let contribution = f * ls.radiance * wi.z.abs();
+    if contribution.max_element() <= 0.0 || ls.pdf <= 0.0 {
+        return Rgb::ZERO;
+    }
+    counters.shadow_rays += 1;
+    if scene.occluded(&ls.shadow_ray) {
+        return Rgb::ZERO;
+    }
+    let w = if ls.is_delta {
+        1.0
+    } else {
+        power_heuristic(ls.pdf, pdf_brdf)
+    };
+    contribution * (w / ls.pdf)
+}
+
+/// The BRDF-sampled continuation of the vertex `v` for a path of throughput
+/// `beta` (`u_brdf`: direction in components 0–2, Russian roulette in 3):
+/// the next ray and its state, or `None` when the path ends. `taken` is what
+/// the split hook returned: its Lambertian part is not continued and its
+/// weight scales the throughput.
+#[inline]
+pub fn continue_path(
+    params: PathParams,
+    v: &Vertex,
+    u_brdf: [f32; 4],
+    taken: Option<&Split>,
+    beta: Rgb,
+    counters: &mut Counters,
+) -> Option<(Ray, PathState)> {
+    let bs = v
+        .brdf
+        .sample(v.wo, u_brdf[2], Vec2::new(u_brdf[0], u_brdf[1]))?;
+    let (weight, f_continue) = match taken {
+        None => (1.0, bs.f),
+        Some(s) if s.exact => (s.weight, Rgb::ZERO),
+        Some(s) => (s.weight, (bs.f - s.lambertian).max(Rgb::ZERO)),
+    };
+    let weight = weight * bs.wi.z.abs() / bs.pdf;
+    let mut state = PathState {
+        beta: beta * f_continue * weight,
+        beta_emission: beta * bs.f * weight,
+        prev_pdf: bs.pdf,
+        prev_p: v.hit.p,
+        depth: v.depth + 1,
+    };
+    if state.beta_emission.max_element() <= 0.0 {
+        return None;
+    }
+    let ray = spawn_ray(v.hit.p, v.ng, v.frame.from_local(bs.wi));
+
+    // Russian roulette (Mitsuba 3 `path`: q = min(max throughput, 0.95)).
+    if state.depth > params.rr_depth {
+        let q = state.beta_emission.max_element().min(0.95);
+        if u_brdf[3] >= q {
+            counters.russian_roulette_kills += 1;
+            return None;
+        }
+        state.beta /= q;
+        state.beta_emission /= q;
+    }
+    Some((ray, state))
+}
+
 /// Radiance along `ray` for a path in `state`; also returns the first hit
-/// distance (∞ on a miss). `split` is called at every vertex; returning
-/// `Some` adds its cached radiance and continues with f_r − lambertian.
+/// distance (∞ on a miss). `split` is called at every vertex (after its two
+/// sample requests, before its light sample); returning `Some` adds its
+/// cached radiance and continues with f_r − lambertian, the vertex's own
+/// light sample and continuation scaled by its weight.
 #[allow(clippy::too_many_arguments)]
 pub fn trace_path<F>(
     scene: &Scene,
     params: PathParams,
     mut ray: Ray,
-    state: PathState,
+    mut state: PathState,
     sampler: &mut Sampler,
     counters: &mut Counters,
     mut split: F,
 ) -> (Rgb, f32)
 where
-    F: FnMut(&Vertex, &mut Counters) -> Option<Split>,
+    F: FnMut(&Vertex, &mut Sampler, &mut Counters) -> Option<Split>,
 {
-    let PathState {
-        mut beta,
-        mut beta_emission,
-        mut prev_pdf,
-        mut prev_p,
-        mut depth,
-    } = state;
     let mut radiance = Rgb::ZERO;
     let mut first_t = None;
     loop {
@@ -139,12 +241,12 @@ where
         let Some(hit) = scene.intersect(&ray) else {
             if let Some(env) = &scene.lights.environment {
                 let le = env.eval(ray.dir);
-                let w = if prev_pdf == 0.0 {
+                let w = if state.prev_pdf == 0.0 {
                     1.0
                 } else {
-                    power_heuristic(prev_pdf, scene.lights.pdf_environment(ray.dir))
+                    power_heuristic(state.prev_pdf, scene.lights.pdf_environment(ray.dir))
                 };
-                radiance += beta_emission * le * w;
+                radiance += state.beta_emission * le * w;
             }
             break;
         };
@@ -155,14 +257,15 @@ where
         if (hit.front_face || material.double_sided) && material.emissive.max_element() > 0.0 {
             let le = emission_at(material, &scene.textures, hit.uv);
             let w = match scene.lights.triangle_light(hit.triangle) {
-                Some(light) if prev_pdf > 0.0 => {
-                    power_heuristic(prev_pdf, scene.lights.pdf_triangle(light, prev_p, hit.p))
-                }
+                Some(light) if state.prev_pdf > 0.0 => power_heuristic(
+                    state.prev_pdf,
+                    scene.lights.pdf_triangle(light, state.prev_p, hit.p),
+                ),
                 _ => 1.0,
             };
-            radiance += beta_emission * le * w;
+            radiance += state.beta_emission * le * w;
         }
-        if depth >= params.max_depth || beta.max_element() <= 0.0 {
+        if state.depth >= params.max_depth || state.beta.max_element() <= 0.0 {
             break;
         }
 
@@ -170,82 +273,74 @@ where
         let (frame, ng) = shading_frame(&hit, material.double_sided);
         let wo = frame.to_local(-ray.dir);
         let brdf = material.brdf_at(&scene.textures, hit.uv);
-
-        // Next-event estimation: one light sample, MIS-weighted against the BRDF.
-        let u_light = sampler.next_4d();
-        let u_brdf = sampler.next_4d();
-        if let Some(ls) = scene.lights.sample(
-            hit.p,
-            ng,
-            &scene.materials,
-            &scene.textures,
-            u_light[2],
-            Vec2::new(u_light[0], u_light[1]),
-        ) {
-            let wi = frame.to_local(ls.wi_world);
-            let (f, pdf_brdf) = brdf.eval_pdf(wo, wi);
-            let contribution = f * ls.radiance * wi.z.abs();
-            if contribution.max_element() > 0.0 && ls.pdf > 0.0 {
-                counters.shadow_rays += 1;
-                if !scene.occluded(&ls.shadow_ray) {
-                    let w = if ls.is_delta {
-                        1.0
-                    } else {
-                        power_heuristic(ls.pdf, pdf_brdf)
-                    };
-                    radiance += beta * contribution * (w / ls.pdf);
-                }
-            }
-        }
-
-        // The cached Lambertian part, if the hook takes this vertex.
         let vertex = Vertex {
             hit: &hit,
             frame,
             ng,
             wo,
             brdf: &brdf,
-            depth,
+            depth: state.depth,
         };
-        let taken = split(&vertex, counters);
+        let u_light = sampler.next_4d();
+        let u_brdf = sampler.next_4d();
+
+        // The cached part, if the hook takes this vertex.
+        let taken = split(&vertex, sampler, counters);
+        let own = taken.as_ref().map_or(1.0, |s| s.weight);
         if let Some(s) = &taken {
-            radiance += beta * s.radiance;
+            radiance += state.beta * s.radiance;
         }
+
+        // Next-event estimation: one light sample, MIS-weighted against the BRDF.
+        radiance +=
+            state.beta * own * direct_light(scene, &hit, &frame, ng, wo, &brdf, u_light, counters);
 
         // Continue the path by sampling the BRDF.
-        let u_rr = u_brdf[3];
-        let Some(bs) = brdf.sample(wo, u_brdf[2], Vec2::new(u_brdf[0], u_brdf[1])) else {
+        let Some((next_ray, next_state)) = continue_path(
+            params,
+            &vertex,
+            u_brdf,
+            taken.as_ref(),
+            state.beta,
+            counters,
+        ) else {
             break;
         };
-        let weight = bs.wi.z.abs() / bs.pdf;
-        let f_continue = match &taken {
-            None => bs.f,
-            Some(s) if s.exact => Rgb::ZERO,
-            Some(s) => (bs.f - s.lambertian).max(Rgb::ZERO),
-        };
-        beta_emission = beta * bs.f * weight;
-        beta *= f_continue * weight;
-        if beta_emission.max_element() <= 0.0 {
-            break;
-        }
-        let wi_world = frame.from_local(bs.wi);
-        prev_pdf = bs.pdf;
-        prev_p = hit.p;
-        ray = spawn_ray(hit.p, ng, wi_world);
-        depth += 1;
-
-        // Russian roulette (Mitsuba 3 `path`: q = min(max throughput, 0.95)).
-        if depth > params.rr_depth {
-            let q = beta_emission.max_element().min(0.95);
-            if u_rr >= q {
-                counters.russian_roulette_kills += 1;
-                break;
-            }
-            beta /= q;
-            beta_emission /= q;
-        }
+        ray = next_ray;
+        state = next_state;
     }
     (radiance, first_t.unwrap_or(f32::INFINITY))
+}
+
+/// [`trace_path`] with no split hook (gather rays, the path tracer).
+#[inline]
+pub fn trace_unsplit(
+    scene: &Scene,
+    params: PathParams,
+    ray: Ray,
+    state: PathState,
+    sampler: &mut Sampler,
+    counters: &mut Counters,
+) -> (Rgb, f32) {
+    trace_path(scene, params, ray, state, sampler, counters, |_, _, _| None)
+}
+
+/// Radiance along a camera ray with the split hook `split` (the caches'
+/// final passes).
+#[inline]
+pub fn trace_camera<F>(
+    scene: &Scene,
+    params: PathParams,
+    ray: Ray,
+    sampler: &mut Sampler,
+    counters: &mut Counters,
+    split: F,
+) -> Rgb
+where
+    F: FnMut(&Vertex, &mut Sampler, &mut Counters) -> Option<Split>,
+{
+    let state = PathState::camera(ray.origin);
+    trace_path(scene, params, ray, state, sampler, counters, split).0
 }
 
 /// Path tracer parameters.
@@ -263,7 +358,14 @@ impl Integrator for PathIntegrator {
             max_depth: self.max_depth,
             rr_depth: self.rr_depth,
         };
-        let state = PathState::camera(ray.origin);
-        trace_path(scene, params, ray, state, sampler, counters, |_, _| None).0
+        trace_unsplit(
+            scene,
+            params,
+            ray,
+            PathState::camera(ray.origin),
+            sampler,
+            counters,
+        )
+        .0
     }
 }

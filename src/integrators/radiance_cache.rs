@@ -16,12 +16,28 @@
 //!
 //! Bias: interpolation only — each record's gather has the depth budget of
 //! its vertex, so the cache converges to the path tracer as records densify.
+//!
+//! # Vertex splitting
+//! Where the cache serves a camera vertex fully (a Table material) the
+//! pixel estimate's variance is the direct light's and the antialiasing's;
+//! where it does not (path-traced materials, the specular remainder of a
+//! Lambertian split, a miss) the BRDF-sampled continuation dominates it, and
+//! a whole camera sample is an expensive way to draw another one. Such a
+//! vertex is split into k = `--vertex-samples` estimates (light sample and
+//! BRDF continuation, each an unbiased estimate of the vertex's reflected
+//! radiance), averaged: the vertex's own pair weighted 1/k
+//! ([`Split::weight`]), the other k − 1 traced by the hook. Splitting is
+//! trajectory splitting at the first vertex (Arvo & Kirk 1990, §3); Russian
+//! roulette sees the 1/k throughput, so deep segments are not multiplied.
+//! Only depth 1 splits (k paths, not k^d).
 
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::path::{trace_path, PathParams, PathState, Split};
+use super::path::{
+    continue_path, direct_light, trace_camera, trace_path, PathParams, Split, Vertex,
+};
 use super::Integrator;
 use crate::brdf::hsh_table::{band_report, HshBrdfTable};
 use crate::cache::lambertian_part;
@@ -48,54 +64,96 @@ pub struct RadianceCacheIntegrator<'a> {
     pub metric: Metric,
     pub params: PathParams,
     pub counters: &'a RadianceLookupCounters,
+    /// Estimates k per camera-path vertex whose BRDF (or remainder) the
+    /// cache does not serve (module doc, "Vertex splitting"); 1: no split.
+    pub vertex_samples: u32,
 }
 
 impl Integrator for RadianceCacheIntegrator<'_> {
     fn li(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, counters: &mut Counters) -> Rgb {
-        let state = PathState::camera(ray.origin);
-        let (l, _) = trace_path(scene, self.params, ray, state, sampler, counters, |v, _| {
-            if v.depth > 2 {
-                return None;
+        let hook = |v: &Vertex, s: &mut Sampler, c: &mut Counters| self.vertex(scene, v, s, c);
+        trace_camera(scene, self.params, ray, sampler, counters, hook)
+    }
+}
+
+impl RadianceCacheIntegrator<'_> {
+    /// The split hook: the cached part of vertex `v` (None: path traced),
+    /// plus, at the camera vertex, k − 1 extra estimates of what is path
+    /// traced there.
+    fn vertex(
+        &self,
+        scene: &Scene,
+        v: &Vertex,
+        sampler: &mut Sampler,
+        counters: &mut Counters,
+    ) -> Option<Split> {
+        let cached = self.cached(v);
+        let exact = cached.as_ref().is_some_and(|s| s.exact);
+        if v.depth != 1 || self.vertex_samples <= 1 || exact {
+            return cached;
+        }
+        let k = self.vertex_samples;
+        let mut split = cached.unwrap_or(Split::cached(Rgb::ZERO, Rgb::ZERO, false));
+        let mut extra = Rgb::ZERO;
+        for _ in 1..k {
+            let u_light = sampler.next_4d();
+            let u_brdf = sampler.next_4d();
+            extra += direct_light(
+                scene, v.hit, &v.frame, v.ng, v.wo, v.brdf, u_light, counters,
+            );
+            if let Some((ray, state)) =
+                continue_path(self.params, v, u_brdf, Some(&split), Rgb::ONE, counters)
+            {
+                let hook = |v: &Vertex, _: &mut Sampler, _: &mut Counters| self.cached(v);
+                extra += trace_path(scene, self.params, ray, state, sampler, counters, hook).0;
             }
-            let shading = &self.materials[v.hit.material as usize];
-            match shading.mode {
-                ShadingMode::PathTraced => None,
-                ShadingMode::LambertianSplit => {
-                    let (lambertian, exact) = lambertian_part(v.brdf, v.wo)?;
-                    let lambda =
-                        self.cache
-                            .lookup::<4>(v.hit.p, &v.frame, v.depth as u8, &self.metric);
-                    self.counters.count(lambda.is_some());
-                    Some(Split {
-                        radiance: lambertian * irradiance(&lambda?),
-                        lambertian,
-                        exact,
-                    })
-                }
-                ShadingMode::Table => {
-                    let table = shading.table.as_deref()?;
-                    let shaded = crate::with_band_count!(shading.bands, N2 => {
-                        self.cache
-                            .lookup::<N2>(v.hit.p, &v.frame, v.depth as u8, &self.metric)
-                            .map(|lambda| shade_clamped::<N2>(table, v.wo, &lambda))
-                    })
-                    .flatten();
-                    self.counters.count(shaded.is_some());
-                    let (radiance, clamped) = shaded?;
-                    if clamped {
-                        self.counters
-                            .negative_clamps
-                            .fetch_add(1, Ordering::Relaxed);
-                    }
-                    Some(Split {
-                        radiance,
-                        lambertian: Rgb::ZERO,
-                        exact: true,
-                    })
-                }
+        }
+        let w = 1.0 / k as f32;
+        split.radiance += extra * w;
+        split.weight = w;
+        Some(split)
+    }
+
+    /// The cached part of vertex `v`: a Table material's shaded records, a
+    /// Lambertian-split material's Lambertian part; `None` when the vertex
+    /// is path traced (mode, depth > 2 or a cache miss).
+    fn cached(&self, v: &Vertex) -> Option<Split> {
+        if v.depth > 2 {
+            return None;
+        }
+        let shading = &self.materials[v.hit.material as usize];
+        match shading.mode {
+            ShadingMode::PathTraced => None,
+            ShadingMode::LambertianSplit => {
+                let (lambertian, exact) = lambertian_part(v.brdf, v.wo)?;
+                let lambda = self
+                    .cache
+                    .lookup::<4>(v.hit.p, &v.frame, v.depth as u8, &self.metric);
+                self.counters.count(lambda.is_some());
+                Some(Split::cached(
+                    lambertian * irradiance(&lambda?),
+                    lambertian,
+                    exact,
+                ))
             }
-        });
-        l
+            ShadingMode::Table => {
+                let table = shading.table.as_deref()?;
+                let shaded = crate::with_band_count!(shading.bands, N2 => {
+                    self.cache
+                        .lookup::<N2>(v.hit.p, &v.frame, v.depth as u8, &self.metric)
+                        .map(|lambda| shade_clamped::<N2>(table, v.wo, &lambda))
+                })
+                .flatten();
+                self.counters.count(shaded.is_some());
+                let (radiance, clamped) = shaded?;
+                if clamped {
+                    self.counters
+                        .negative_clamps
+                        .fetch_add(1, Ordering::Relaxed);
+                }
+                Some(Split::cached(radiance, Rgb::ZERO, true))
+            }
+        }
     }
 }
 
@@ -308,6 +366,7 @@ pub fn render_radiance_cache(
         ),
         params,
         counters: &counters,
+        vertex_samples: rc.vertex_samples,
     };
     let mut out = render(scene, camera, settings, &integrator, show_progress);
     let final_seconds = out.seconds;
