@@ -68,8 +68,13 @@ pub const DEFAULT_RADIANCE_TOLERANCE: f64 = 0.05;
 /// the two sphere scenes and loses 20–90 % on the others.
 pub const DEFAULT_RADIANCE_VERTEX_SAMPLES: u32 = 2;
 /// BRDF samples the overture follows from a non-cached camera hit to place
-/// depth-2 records on the surfaces it reflects.
-pub const DEFAULT_RADIANCE_PROBES: u32 = 4;
+/// depth-2 records on the surfaces it reflects. Measured (error × time at the
+/// other defaults, README): 1 beats 2, 4 and 8 by 3–19 % on the default
+/// scene, glossy_floor, roughness_spheres and the bevy Cornell box (the last
+/// overture pass probes every pixel, so one probe each covers what the final
+/// pass reflects; misses are path traced); 0 (no depth-2 records) loses
+/// 30–90 %.
+pub const DEFAULT_RADIANCE_PROBES: u32 = 1;
 
 /// How the radiance cache brings a record's coefficients into a query frame
 /// whose normal differs (`cache/radiance.rs`).

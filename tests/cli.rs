@@ -187,6 +187,11 @@ fn bad_command_lines_fail_cleanly() {
         &out,
     );
     assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--vertex-samples", "0"]),
+        "--vertex-samples",
+        &out,
+    );
+    assert_fails(
         &radcache(&["render", &scene, "-o", o, "--camera", "3"]),
         "--camera 3",
         &out,
