@@ -214,18 +214,23 @@ impl Rule {
     }
 }
 
+/// A xorshift32 stream of numbers in [0, 1] (Marsaglia 2003) for the fixed
+/// direction sets of the symmetry checks.
+fn xorshift(mut state: u32) -> impl FnMut() -> f32 {
+    move || {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        state as f32 / u32::MAX as f32
+    }
+}
+
 /// Whether f(wo, wi) = f(wo', wi') under the reflection y → −y (checked at
 /// fixed pseudo-random direction pairs to 1e-4 relative, as
 /// [`is_isotropic`]). An isotropic BRDF with this symmetry is even in φi at
 /// φo = 0, so its projection there needs only φi ∈ (0, π).
 pub fn is_mirror_symmetric(brdf: &AnyBrdf) -> bool {
-    let mut state = 0x85eb_ca6bu32;
-    let mut next = || {
-        state ^= state << 13;
-        state ^= state >> 17;
-        state ^= state << 5;
-        state as f32 / u32::MAX as f32
-    };
+    let mut next = xorshift(0x85eb_ca6bu32);
     let dir = |a: f32, b: f32| {
         let z = 0.1 + 0.85 * a;
         let r = (1.0 - z * z).sqrt();
@@ -317,13 +322,7 @@ pub fn is_isotropic(brdf: &AnyBrdf) -> bool {
         let (s, c) = a.sin_cos();
         Vec3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
     };
-    let mut state = 0x9e37_79b9u32;
-    let mut next = || {
-        state ^= state << 13;
-        state ^= state >> 17;
-        state ^= state << 5;
-        state as f32 / u32::MAX as f32
-    };
+    let mut next = xorshift(0x9e37_79b9u32);
     for _ in 0..24 {
         let wo = dir(next(), next());
         let wi = dir(next(), next());
