@@ -251,11 +251,14 @@ pub fn is_mirror_symmetric(brdf: &AnyBrdf) -> bool {
 /// only the nodes with φ < π are evaluated, their cosine sums doubled and
 /// the sine sums (odd in φ) zero — the same quadrature, half the work (the
 /// nodes φ_k = 2π(k + ½)/N pair as φ and 2π − φ).
+/// Coefficients beyond `bands` bands are left zero (a bake at n bands needs
+/// only Fourier orders |m| < n; the kept coefficients are bit-identical).
 fn project_at(
     brdf: &AnyBrdf,
     wo: Vec3,
     rule: &Rule,
     even: bool,
+    bands: usize,
 ) -> ([[f64; MAX_COEFFICIENTS]; 3], [f64; 3]) {
     let mut c = [[0.0f64; MAX_COEFFICIENTS]; 3];
     let mut norm2 = [0.0f64; 3];
@@ -282,7 +285,7 @@ fn project_at(
                     continue;
                 }
                 norm2[ch] += w_mu * g * g / (rule.phi_weight * multiplicity);
-                for (acc, &(cm, sm)) in fourier[ch].iter_mut().zip(trig) {
+                for (acc, &(cm, sm)) in fourier[ch][..bands].iter_mut().zip(trig) {
                     acc.0 += g * cm;
                     acc.1 += g * sm;
                 }
@@ -300,7 +303,7 @@ fn project_at(
         }
         let a = &rule.legendre[r * MAX_COEFFICIENTS..(r + 1) * MAX_COEFFICIENTS];
         for ch in 0..3 {
-            for ((ci, &ai), &m) in c[ch].iter_mut().zip(a).zip(&orders) {
+            for ((ci, &ai), &m) in c[ch][..bands * bands].iter_mut().zip(a).zip(&orders) {
                 let f = fourier[ch][m.unsigned_abs() as usize];
                 *ci += w_mu * ai * if m >= 0 { f.0 } else { f.1 };
             }
@@ -361,6 +364,7 @@ fn project_nodes(
     thetas: &[f64],
     phi_bins: usize,
     quadrature: Quadrature,
+    bands: usize,
 ) -> Vec<([[f64; MAX_COEFFICIENTS]; 3], [f64; 3])> {
     let q = if is_lambertian(brdf) {
         QUADRATURE_LAMBERTIAN
@@ -375,7 +379,7 @@ fn project_nodes(
         .map(|node| {
             let (t, p) = (thetas[node / phi_bins], phi_node(node % phi_bins, phi_bins));
             let wo = DVec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos()).as_vec3();
-            project_at(brdf, wo, &rule, even)
+            project_at(brdf, wo, &rule, even, bands)
         })
         .collect()
 }
@@ -426,7 +430,7 @@ fn truncation_errors(
 /// for 1..=10 bands, per channel (default quadrature; for tests and reports).
 pub fn truncation_errors_at(brdf: &AnyBrdf, wo: Vec3) -> [[f64; MAX_BANDS]; 3] {
     let rule = Rule::new(QUADRATURE_DEFAULT);
-    let (c, norm2) = project_at(brdf, wo, &rule, false);
+    let (c, norm2) = project_at(brdf, wo, &rule, false, MAX_BANDS);
     let mut out = [[0.0; MAX_BANDS]; 3];
     for ((o, coefficients), &total) in out.iter_mut().zip(&c).zip(&norm2) {
         let mut captured = 0.0;
@@ -453,7 +457,7 @@ pub fn band_report(brdf: &AnyBrdf, tolerance: f64) -> BandReport {
 fn band_errors(brdf: &AnyBrdf, quadrature: Quadrature) -> [f64; MAX_BANDS] {
     let phi_bins = if is_isotropic(brdf) { 1 } else { PHI_BINS };
     let (thetas, weights) = error_nodes();
-    let nodes = project_nodes(brdf, &thetas, phi_bins, quadrature);
+    let nodes = project_nodes(brdf, &thetas, phi_bins, quadrature, MAX_BANDS);
     truncation_errors(&nodes, &weights, phi_bins)
 }
 
@@ -495,7 +499,7 @@ impl HshBrdfTable {
             "bands {bands} not in 1..=10"
         );
         let phi_bins = if is_isotropic(brdf) { 1 } else { PHI_BINS };
-        let nodes = project_nodes(brdf, &table_thetas(), phi_bins, quadrature);
+        let nodes = project_nodes(brdf, &table_thetas(), phi_bins, quadrature, bands);
         let n2 = bands * bands;
         let mut data = Vec::with_capacity(nodes.len() * 3 * n2);
         for (c, _) in &nodes {
@@ -769,8 +773,8 @@ mod tests {
         for brdf in &brdfs {
             assert!(is_isotropic(brdf) && is_mirror_symmetric(brdf));
             let wo = Vec3::new(0.6, 0.0, 0.8);
-            let (full, n_full) = project_at(brdf, wo, &rule, false);
-            let (half, n_half) = project_at(brdf, wo, &rule, true);
+            let (full, n_full) = project_at(brdf, wo, &rule, false, MAX_BANDS);
+            let (half, n_half) = project_at(brdf, wo, &rule, true, MAX_BANDS);
             for ch in 0..3 {
                 let scale = full[ch].iter().map(|v| v * v).sum::<f64>().sqrt();
                 for i in 0..MAX_COEFFICIENTS {
@@ -801,7 +805,7 @@ mod tests {
         ];
         let wo = Vec3::new(0.5, 0.2, 0.84).normalize();
         for brdf in &brdfs {
-            let (c, norm2) = project_at(brdf, wo, &rule, false);
+            let (c, norm2) = project_at(brdf, wo, &rule, false, MAX_BANDS);
             let mut direct = [[0.0f64; MAX_COEFFICIENTS]; 3];
             let mut direct_norm = [0.0f64; 3];
             let mut h = [0.0f64; MAX_COEFFICIENTS];
@@ -844,6 +848,25 @@ mod tests {
         Lambertian::new(Rgb::new(0.8, 0.5, 0.2)).into()
     }
 
+    /// A bake at n bands projects only the orders it keeps; its values must be
+    /// the leading n² coefficients of the 10-band bake, bit for bit (each
+    /// coefficient's sums run in the same order either way).
+    #[test]
+    fn fewer_bands_bake_the_leading_coefficients() {
+        use crate::brdf::GgxConductor;
+        let b: AnyBrdf = GgxConductor::new(Rgb::new(0.9, 0.6, 0.3), 0.4).into();
+        let full = HshBrdfTable::bake_with(&b, 10, Quadrature { mu: 24, phi: 48 });
+        for n in [2usize, 3, 7] {
+            let t = HshBrdfTable::bake_with(&b, n, Quadrature { mu: 24, phi: 48 });
+            let leading: Vec<f32> = full
+                .data
+                .chunks(MAX_COEFFICIENTS)
+                .flat_map(|c| c[..n * n].iter().copied())
+                .collect();
+            assert_eq!(t.data, leading, "{n} bands");
+        }
+    }
+
     #[test]
     fn lambertian_table_is_exact_at_two_bands() {
         let t = HshBrdfTable::bake(&lambert(), 4);
@@ -881,8 +904,8 @@ mod tests {
             AnyBrdf::from(ModifiedPhong::new(Rgb::splat(0.2), Rgb::splat(0.7), 50.0)),
         ] {
             let thetas: Vec<f64> = (0..32).map(|k| theta_node(k, 32)).collect();
-            let coarse = project_nodes(&b, &thetas, 1, QUADRATURE_DEFAULT);
-            let fine = project_nodes(&b, &thetas, 1, Quadrature { mu: 256, phi: 512 });
+            let coarse = project_nodes(&b, &thetas, 1, QUADRATURE_DEFAULT, MAX_BANDS);
+            let fine = project_nodes(&b, &thetas, 1, Quadrature { mu: 256, phi: 512 }, MAX_BANDS);
             for (k, ((a, _), (c, n2))) in coarse.iter().zip(&fine).enumerate() {
                 for ch in 0..3 {
                     let diff: f64 = a[ch].iter().zip(&c[ch]).map(|(x, y)| (x - y).powi(2)).sum();
