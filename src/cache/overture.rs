@@ -162,14 +162,120 @@ pub fn thread_pool(settings: &RenderSettings) -> Option<rayon::ThreadPool> {
         .ok()
 }
 
-struct TileOutput {
-    records: Vec<IrradianceRecord>,
-    counters: Counters,
-    lookups: u64,
-    hits: u64,
-    gather_rays: u64,
-    gradient_limited: u64,
-    slot_records: u64,
+/// What one tile of an overture pass adds to the report (both caches).
+#[derive(Clone, Debug, Default)]
+pub struct TileStats {
+    pub counters: Counters,
+    pub lookups: u64,
+    pub hits: u64,
+    pub gather_rays: u64,
+    pub gradient_limited: u64,
+    pub slot_records: u64,
+}
+
+/// One tile's output: the records it made (`R`: the cache's own layout) and
+/// its statistics.
+#[derive(Default)]
+pub struct PassTile<R> {
+    pub new: R,
+    pub stats: TileStats,
+}
+
+/// What the shared overture driver ([`run_passes`]) needs of a cache.
+pub trait OvertureRecords: Sync {
+    /// Records one tile makes, before they are merged.
+    type Tile: Default + Send;
+    /// Records merged so far.
+    fn record_count(&self) -> usize;
+    /// Append a tile's records (tiles arrive in tile order); returns how many.
+    fn append(&mut self, tile: Self::Tile) -> usize;
+    /// Neighbour clamping of the records from `first_new` on; returns how many shrank.
+    fn neighbour_clamp(&mut self, first_new: usize) -> u64;
+    fn rebuild_index(&mut self, min_quality: f32);
+}
+
+/// The overture passes both caches share: per pass, every tile visits its
+/// pixel centres on the pass's spacing in parallel (reading the records
+/// merged so far and the tile's own), then the tiles are merged in tile
+/// order, neighbour-clamped and re-indexed — the same records for any
+/// thread count. `visit` is the cache's work at one pixel `(pass, x, y)`.
+pub fn run_passes<C, S>(
+    settings: &RenderSettings,
+    cache: &mut C,
+    visit: impl Fn(&C, (usize, usize, usize), &mut S, &mut PassTile<C::Tile>) + Sync,
+) -> FillReport
+where
+    C: OvertureRecords,
+    S: Default,
+{
+    let c = &settings.cache;
+    let final_quality = c.quality * c.quality_adjustment;
+    let mut report = FillReport {
+        spacings: c.overture_spacings.clone(),
+        ..FillReport::default()
+    };
+    let tiles = tiles(settings.width, settings.height);
+    let pool = thread_pool(settings);
+    for (pass, &spacing) in c.overture_spacings.iter().enumerate() {
+        let start = Instant::now();
+        let spacing = spacing as usize;
+        let shared: &C = cache;
+        let run_tile = |tile: &[usize; 4]| -> PassTile<C::Tile> {
+            let mut out = PassTile::default();
+            let mut scratch = S::default();
+            for y in (tile[1]..tile[3]).filter(|y| y % spacing == 0) {
+                for x in (tile[0]..tile[2]).filter(|x| x % spacing == 0) {
+                    visit(shared, (pass, x, y), &mut scratch, &mut out);
+                }
+            }
+            out
+        };
+        let outputs: Vec<PassTile<C::Tile>> = match &pool {
+            Some(pool) => pool.install(|| tiles.par_iter().map(run_tile).collect()),
+            None => tiles.par_iter().map(run_tile).collect(),
+        };
+
+        // Merge in tile order, then neighbour clamping, then a new index.
+        let merge_start = Instant::now();
+        let first_new = cache.record_count();
+        let mut created = 0;
+        for o in outputs {
+            created += cache.append(o.new);
+            let s = &o.stats;
+            report.counters.merge(&s.counters);
+            report.lookups += s.lookups;
+            report.hits += s.hits;
+            report.gather_rays += s.gather_rays;
+            report.gradient_limited += s.gradient_limited;
+            report.slot_records += s.slot_records;
+        }
+        if c.neighbour_clamping {
+            report.neighbour_clamped += cache.neighbour_clamp(first_new);
+        }
+        cache.rebuild_index(final_quality);
+        report.merge_seconds += merge_start.elapsed().as_secs_f64();
+        report.pass_records.push(created);
+        report.pass_seconds.push(start.elapsed().as_secs_f64());
+    }
+    report
+}
+
+impl OvertureRecords for IrradianceCache {
+    type Tile = Vec<IrradianceRecord>;
+    fn record_count(&self) -> usize {
+        self.records.len()
+    }
+    fn append(&mut self, tile: Vec<IrradianceRecord>) -> usize {
+        let n = tile.len();
+        self.records.extend(tile);
+        n
+    }
+    fn neighbour_clamp(&mut self, first_new: usize) -> u64 {
+        neighbour_clamp(&mut self.records, first_new)
+    }
+    fn rebuild_index(&mut self, min_quality: f32) {
+        IrradianceCache::rebuild_index(self, min_quality);
+    }
 }
 
 /// Fill the cache with the overture passes `settings.cache.overture_spacings`.
@@ -187,71 +293,11 @@ pub fn fill(
         min_quality: final_quality,
         ..IrradianceCache::default()
     };
-    let mut report = FillReport {
-        spacings: c.overture_spacings.clone(),
-        ..FillReport::default()
-    };
-    let tiles = tiles(settings.width, settings.height);
-    let pool = thread_pool(settings);
-
-    for (pass, &spacing) in c.overture_spacings.iter().enumerate() {
-        let start = Instant::now();
-        let spacing = spacing as usize;
-        let run_tile = |tile: &[usize; 4]| -> TileOutput {
-            let mut out = TileOutput {
-                records: Vec::new(),
-                counters: Counters::default(),
-                lookups: 0,
-                hits: 0,
-                gather_rays: 0,
-                gradient_limited: 0,
-                slot_records: 0,
-            };
-            let mut scratch = GatherScratch::default();
-            for y in (tile[1]..tile[3]).filter(|y| y % spacing == 0) {
-                for x in (tile[0]..tile[2]).filter(|x| x % spacing == 0) {
-                    visit_pixel(
-                        scene,
-                        camera,
-                        settings,
-                        params,
-                        &cache,
-                        &metric,
-                        (pass, x, y),
-                        &mut scratch,
-                        &mut out,
-                    );
-                }
-            }
-            out
-        };
-        let outputs: Vec<TileOutput> = match &pool {
-            Some(pool) => pool.install(|| tiles.par_iter().map(run_tile).collect()),
-            None => tiles.par_iter().map(run_tile).collect(),
-        };
-
-        // Merge in tile order, then neighbour clamping, then a new index.
-        let merge_start = Instant::now();
-        let first_new = cache.records.len();
-        let mut created = 0;
-        for o in outputs {
-            created += o.records.len();
-            cache.records.extend(o.records);
-            report.counters.merge(&o.counters);
-            report.lookups += o.lookups;
-            report.hits += o.hits;
-            report.gather_rays += o.gather_rays;
-            report.gradient_limited += o.gradient_limited;
-            report.slot_records += o.slot_records;
-        }
-        if c.neighbour_clamping {
-            report.neighbour_clamped += neighbour_clamp(&mut cache.records, first_new);
-        }
-        cache.rebuild_index(final_quality);
-        report.merge_seconds += merge_start.elapsed().as_secs_f64();
-        report.pass_records.push(created);
-        report.pass_seconds.push(start.elapsed().as_secs_f64());
-    }
+    let report = run_passes(settings, &mut cache, |cache, pixel, scratch, out| {
+        visit_pixel(
+            scene, camera, settings, params, cache, &metric, pixel, scratch, out,
+        );
+    });
     (cache, report)
 }
 
@@ -266,12 +312,12 @@ fn visit_pixel(
     metric: &Metric,
     (pass, x, y): (usize, usize, usize),
     scratch: &mut GatherScratch,
-    out: &mut TileOutput,
+    out: &mut PassTile<Vec<IrradianceRecord>>,
 ) {
     let c = &settings.cache;
     // The camera ray through the pixel centre and its cacheable hit.
     let ray = camera.generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
-    out.counters.rays += 1;
+    out.stats.counters.rays += 1;
     let Some(hit) = scene.intersect(&ray) else {
         return;
     };
@@ -295,8 +341,8 @@ fn visit_pixel(
     cache
         .index
         .for_each_overlapping(hit.p, 0.0, |i| visit(&cache.records[i as usize]));
-    out.records.iter().for_each(&mut visit);
-    out.lookups += 1;
+    out.new.iter().for_each(&mut visit);
+    out.stats.lookups += 1;
     let pixel = (y * settings.width + x) as u32;
     if weight > MIN_WEIGHT {
         let key = hash2(pass as u32, pixel);
@@ -305,12 +351,12 @@ fn visit_pixel(
             (settings.seed, key),
             (hit.p, ng, &frame),
             reach,
-            &mut out.counters,
+            &mut out.stats.counters,
         ) {
-            out.hits += 1;
+            out.stats.hits += 1;
             return;
         }
-        out.slot_records += 1;
+        out.stats.slot_records += 1;
     }
 
     // Gather a new record.
@@ -324,8 +370,8 @@ fn visit_pixel(
         seed: settings.seed,
         key: hash2(pass as u32, pixel),
     };
-    let g = gather(scene, params, &query, scratch, &mut out.counters);
-    out.gather_rays += u64::from(c.gather_theta * c.gather_phi);
+    let g = gather(scene, params, &query, scratch, &mut out.stats.counters);
+    out.stats.gather_rays += u64::from(c.gather_theta * c.gather_phi);
 
     // Validity radius: distances, gradient limit, pixel-footprint clamp.
     let mut radius = if c.harmonic_radius {
@@ -339,7 +385,7 @@ fn visit_pixel(
             let norm = g.grad_t[ch].length();
             if norm > 0.0 && g.irradiance[ch] / norm < radius {
                 radius = g.irradiance[ch] / norm;
-                out.gradient_limited += 1;
+                out.stats.gradient_limited += 1;
             }
         }
     }
@@ -357,7 +403,7 @@ fn visit_pixel(
         radius = r_min;
     }
     radius = radius.min(r_max);
-    out.records.push(IrradianceRecord {
+    out.new.push(IrradianceRecord {
         p: hit.p,
         n: frame.n,
         irradiance: g.irradiance,

@@ -69,10 +69,8 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
-use std::time::Instant;
 
 use glam::{Vec2, Vec3};
-use rayon::prelude::*;
 
 use crate::brdf::hsh_table::HshBrdfTable;
 use crate::camera::PerspectiveCamera;
@@ -84,7 +82,9 @@ use crate::scene::Scene;
 use crate::settings::{RenderSettings, RotationMode};
 use crate::stats::Counters;
 
-use super::overture::{neighbour_clamp_spheres, pixel_footprint};
+use super::overture::{
+    neighbour_clamp_spheres, pixel_footprint, run_passes, OvertureRecords, PassTile,
+};
 use super::radiance_gather::{
     gather_radiance, horizon_sector, BoundaryTables, RadianceGatherQuery, RadianceScratch,
     HORIZON_SECTORS,
@@ -495,15 +495,41 @@ pub struct FillContext<'a> {
     pub probes: u32,
 }
 
-struct Tile {
+/// Records one overture tile makes: headers and their coefficient data.
+#[derive(Default)]
+pub struct TileRecords {
     records: Vec<RadianceRecord>,
     data: Vec<f32>,
-    counters: Counters,
-    lookups: u64,
-    hits: u64,
-    gather_rays: u64,
-    gradient_limited: u64,
-    slot_records: u64,
+}
+
+type Tile = PassTile<TileRecords>;
+
+impl OvertureRecords for RadianceCache {
+    type Tile = TileRecords;
+    fn record_count(&self) -> usize {
+        self.records.len()
+    }
+    fn append(&mut self, mut tile: TileRecords) -> usize {
+        let shift = self.data.len() as u32;
+        for r in &mut tile.records {
+            r.offset += shift;
+        }
+        let n = tile.records.len();
+        self.records.extend(tile.records);
+        self.data.extend(tile.data);
+        n
+    }
+    fn neighbour_clamp(&mut self, first_new: usize) -> u64 {
+        let mut spheres: Vec<(Vec3, f32)> = self.records.iter().map(|r| (r.p, r.radius)).collect();
+        let clamped = neighbour_clamp_spheres(&mut spheres, first_new);
+        for (r, (_, radius)) in self.records.iter_mut().zip(spheres) {
+            r.radius = radius;
+        }
+        clamped
+    }
+    fn rebuild_index(&mut self, min_quality: f32) {
+        RadianceCache::rebuild_index(self, min_quality);
+    }
 }
 
 /// Overture passes at coarse-to-fine pixel spacing (see `overture.rs`).
@@ -511,76 +537,15 @@ pub fn fill_radiance(ctx: &FillContext) -> (RadianceCache, RadianceFillReport) {
     let settings = ctx.settings;
     let c = &settings.cache;
     let metric = Metric::new(c.metric, c.quality, c.max_angle_degrees);
-    let final_quality = c.quality * c.quality_adjustment;
     let mut cache = RadianceCache {
         use_gradients: c.use_gradients,
         rotation: settings.radiance.rotation,
-        min_quality: final_quality,
+        min_quality: c.quality * c.quality_adjustment,
         ..RadianceCache::default()
     };
-    let mut report = RadianceFillReport {
-        spacings: c.overture_spacings.clone(),
-        ..Default::default()
-    };
-    let tiles = super::overture::tiles(settings.width, settings.height);
-    let pool = super::overture::thread_pool(settings);
-    for (pass, &spacing) in c.overture_spacings.iter().enumerate() {
-        let start = Instant::now();
-        let spacing = spacing as usize;
-        let run_tile = |tile: &[usize; 4]| -> Tile {
-            let mut out = Tile {
-                records: Vec::new(),
-                data: Vec::new(),
-                counters: Counters::default(),
-                lookups: 0,
-                hits: 0,
-                gather_rays: 0,
-                gradient_limited: 0,
-                slot_records: 0,
-            };
-            let mut scratch = RadianceScratch::default();
-            for y in (tile[1]..tile[3]).filter(|y| y % spacing == 0) {
-                for x in (tile[0]..tile[2]).filter(|x| x % spacing == 0) {
-                    visit_pixel(ctx, &cache, &metric, (pass, x, y), &mut scratch, &mut out);
-                }
-            }
-            out
-        };
-        let outputs: Vec<Tile> = match &pool {
-            Some(pool) => pool.install(|| tiles.par_iter().map(run_tile).collect()),
-            None => tiles.par_iter().map(run_tile).collect(),
-        };
-        let merge_start = Instant::now();
-        let first_new = cache.records.len();
-        let mut created = 0;
-        for mut o in outputs {
-            created += o.records.len();
-            let shift = cache.data.len() as u32;
-            for r in &mut o.records {
-                r.offset += shift;
-            }
-            cache.records.extend(o.records);
-            cache.data.extend(o.data);
-            report.counters.merge(&o.counters);
-            report.lookups += o.lookups;
-            report.hits += o.hits;
-            report.gather_rays += o.gather_rays;
-            report.gradient_limited += o.gradient_limited;
-            report.slot_records += o.slot_records;
-        }
-        if c.neighbour_clamping {
-            let mut spheres: Vec<(Vec3, f32)> =
-                cache.records.iter().map(|r| (r.p, r.radius)).collect();
-            report.neighbour_clamped += neighbour_clamp_spheres(&mut spheres, first_new);
-            for (r, (_, radius)) in cache.records.iter_mut().zip(spheres) {
-                r.radius = radius;
-            }
-        }
-        cache.rebuild_index(final_quality);
-        report.merge_seconds += merge_start.elapsed().as_secs_f64();
-        report.pass_records.push(created);
-        report.pass_seconds.push(start.elapsed().as_secs_f64());
-    }
+    let report = run_passes(settings, &mut cache, |cache, pixel, scratch, out| {
+        visit_pixel(ctx, cache, &metric, pixel, scratch, out);
+    });
     (cache, report)
 }
 
@@ -598,7 +563,7 @@ fn visit_pixel(
     let ray = ctx
         .camera
         .generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
-    out.counters.rays += 1;
+    out.stats.counters.rays += 1;
     let Some(hit) = scene.intersect(&ray) else {
         return;
     };
@@ -642,7 +607,7 @@ fn visit_pixel(
             continue;
         };
         let r2 = crate::geometry::spawn_ray(hit.p, ng, frame.from_local(bs.wi));
-        out.counters.rays += 1;
+        out.stats.counters.rays += 1;
         let Some(h2) = scene.intersect(&r2) else {
             continue;
         };
@@ -705,15 +670,15 @@ fn visit_site(
         site.depth,
         site.bands,
         metric,
-        &out.records,
+        &out.new.records,
     );
-    out.lookups += 1;
+    out.stats.lookups += 1;
     if weight > MIN_WEIGHT {
-        if !slot_probe(ctx, site, reach, &mut out.counters) {
-            out.hits += 1;
+        if !slot_probe(ctx, site, reach, &mut out.stats.counters) {
+            out.stats.hits += 1;
             return;
         }
-        out.slot_records += 1;
+        out.stats.slot_records += 1;
     }
     let c = &ctx.settings.cache;
     let query = RadianceGatherQuery {
@@ -726,7 +691,7 @@ fn visit_site(
         rotational: cache.rotation == RotationMode::Gradient,
     };
     let record = crate::with_band_count!(site.bands, N2 => {
-        let g = gather_radiance::<N2>(ctx.scene, ctx.params, ctx.tables, &query, scratch, &mut out.counters);
+        let g = gather_radiance::<N2>(ctx.scene, ctx.params, ctx.tables, &query, scratch, &mut out.stats.counters);
         let mut radius = if c.harmonic_radius { g.harmonic_distance } else { 0.5 * g.min_distance };
         let geometric_radius = radius;
         // Gradient limiting on the DC coefficient λ₀ of each channel.
@@ -736,7 +701,7 @@ fn visit_site(
                 let norm = Vec2::new(g.grad_t.channels[ch].0[0], g.grad_b.channels[ch].0[0]).length();
                 if norm > 0.0 && l0 / norm < radius {
                     radius = (l0 / norm).max(0.0);
-                    out.gradient_limited += 1;
+                    out.stats.gradient_limited += 1;
                 }
             }
         }
@@ -761,11 +726,11 @@ fn visit_site(
             radius = r_min;
         }
         radius = radius.min(r_max.max(r_min));
-        let offset = out.data.len() as u32;
+        let offset = out.new.data.len() as u32;
         let blocks = [&g.coefficients, &gt, &gb, &g.rot_x, &g.rot_y];
         for block in &blocks[..RadianceCache::blocks(cache.rotation) / 3] {
             for ch in &block.channels {
-                out.data.extend_from_slice(&ch.0);
+                out.new.data.extend_from_slice(&ch.0);
             }
         }
         RadianceRecord {
@@ -783,8 +748,8 @@ fn visit_site(
         }
     });
     if let Some(r) = record {
-        out.gather_rays += (ctx.tables.theta_strata * ctx.tables.phi_strata) as u64;
-        out.records.push(r);
+        out.stats.gather_rays += (ctx.tables.theta_strata * ctx.tables.phi_strata) as u64;
+        out.new.records.push(r);
     }
 }
 
