@@ -43,11 +43,11 @@
 use glam::{Vec2, Vec3};
 use std::f32::consts::FRAC_PI_2;
 
-use super::microfacet::{reflect, schlick_weight};
+use super::microfacet::{sample_lobe_or_cosine, schlick_weight};
 use super::phong::MAX_EXPONENT;
 use super::{check_range, check_unit_rgb, BrdfSample};
 use crate::color::{luminance, Rgb};
-use crate::math::sampling::{cosine_hemisphere_pdf, sample_cosine_hemisphere};
+use crate::math::sampling::cosine_hemisphere_pdf;
 use crate::math::INV_PI;
 
 /// Ashikhmin–Shirley BRDF; see the [module documentation](self).
@@ -200,24 +200,14 @@ impl AshikhminShirley {
     /// None when wo or the sampled wi is below the surface.
     #[inline]
     pub fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BrdfSample> {
-        if wo.z <= 0.0 {
-            return None;
-        }
-        let wi = if u_lobe < self.specular_probability(wo) {
-            let h = self.sample_half_vector(u);
-            if wo.dot(h) <= 0.0 {
-                return None;
-            }
-            reflect(wo, h)
-        } else {
-            sample_cosine_hemisphere(u)
-        };
-        if wi.z <= 0.0 {
-            return None;
-        }
-        // Evaluate at the returned wi so that f and pdf equal eval/pdf exactly.
-        let (f, pdf) = self.eval_pdf(wo, wi);
-        (pdf > 0.0).then_some(BrdfSample { wi, f, pdf })
+        sample_lobe_or_cosine(
+            wo,
+            u_lobe,
+            u,
+            self.specular_probability(wo),
+            |u| self.sample_half_vector(u),
+            |wi| self.eval_pdf(wo, wi),
+        )
     }
 }
 

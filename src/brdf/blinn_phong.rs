@@ -35,11 +35,11 @@
 
 use glam::{Vec2, Vec3};
 
-use super::microfacet::reflect;
+use super::microfacet::sample_lobe_or_cosine;
 use super::phong::{lobe_probability, positive_power, sample_power_cosine, MAX_EXPONENT};
 use super::BrdfSample;
 use crate::color::Rgb;
-use crate::math::sampling::{cosine_hemisphere_pdf, sample_cosine_hemisphere};
+use crate::math::sampling::cosine_hemisphere_pdf;
 use crate::math::{INV_2PI, INV_PI};
 
 /// Normalised Blinn–Phong; see the [module documentation](self).
@@ -128,24 +128,14 @@ impl BlinnPhong {
     /// `u`. None when wo or the sampled wi is below the surface.
     #[inline]
     pub fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BrdfSample> {
-        if wo.z <= 0.0 {
-            return None;
-        }
-        let wi = if u_lobe < self.specular_probability {
-            let h = sample_power_cosine(u, self.exponent + 1.0);
-            if wo.dot(h) <= 0.0 {
-                return None;
-            }
-            reflect(wo, h)
-        } else {
-            sample_cosine_hemisphere(u)
-        };
-        if wi.z <= 0.0 {
-            return None;
-        }
-        // Evaluate at the returned wi so that f and pdf equal eval/pdf exactly.
-        let (f, pdf) = self.eval_pdf(wo, wi);
-        (pdf > 0.0).then_some(BrdfSample { wi, f, pdf })
+        sample_lobe_or_cosine(
+            wo,
+            u_lobe,
+            u,
+            self.specular_probability,
+            |u| sample_power_cosine(u, self.exponent + 1.0),
+            |wi| self.eval_pdf(wo, wi),
+        )
     }
 }
 

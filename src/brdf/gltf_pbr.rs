@@ -58,10 +58,10 @@
 
 use glam::{Vec2, Vec3};
 
-use super::microfacet::{reflect, schlick_weight, GgxDistribution};
+use super::microfacet::{sample_lobe_or_cosine, schlick_weight, GgxDistribution};
 use super::BrdfSample;
 use crate::color::{luminance, Rgb};
-use crate::math::sampling::{cosine_hemisphere_pdf, sample_cosine_hemisphere};
+use crate::math::sampling::cosine_hemisphere_pdf;
 use crate::math::INV_PI;
 
 /// Floor (and 1 − ceiling) of the specular lobe probability when both lobes exist.
@@ -268,25 +268,15 @@ impl GltfPbr {
     /// when wo or the sampled wi is below the surface.
     #[inline]
     pub fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BrdfSample> {
-        if wo.z <= 0.0 {
-            return None;
-        }
         let p_spec = self.specular_probability(wo.z);
-        let wi = if u_lobe < p_spec {
-            let h = self.ggx.sample_visible_normal(wo, u);
-            if h == Vec3::ZERO {
-                return None;
-            }
-            reflect(wo, h)
-        } else {
-            sample_cosine_hemisphere(u)
-        };
-        if wi.z <= 0.0 {
-            return None;
-        }
-        // Evaluate at the returned wi so that f and pdf equal eval/pdf exactly.
-        let (f, pdf) = self.eval_pdf_with_probability(wo, wi, Some(p_spec));
-        (pdf > 0.0).then_some(BrdfSample { wi, f, pdf })
+        sample_lobe_or_cosine(
+            wo,
+            u_lobe,
+            u,
+            p_spec,
+            |u| self.ggx.sample_visible_normal(wo, u),
+            |wi| self.eval_pdf_with_probability(wo, wi, Some(p_spec)),
+        )
     }
 }
 

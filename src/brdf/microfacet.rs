@@ -28,6 +28,9 @@
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
+use super::BrdfSample;
+use crate::color::Rgb;
+use crate::math::sampling::sample_cosine_hemisphere;
 use crate::math::INV_PI;
 
 /// Smallest GGX α; smaller values are clamped (as in Mitsuba 3), which keeps
@@ -162,6 +165,42 @@ impl GgxDistribution {
 #[inline]
 pub fn reflect(wo: Vec3, h: Vec3) -> Vec3 {
     2.0 * wo.dot(h) * h - wo
+}
+
+/// The one-sample mixture of the analytic glossy BRDFs (Blinn–Phong, Ward,
+/// Cook–Torrance, Ashikhmin–Shirley, plastic): with probability `p_lobe`
+/// (`u_lobe` < `p_lobe`) the half vector `sample_half(u)` with wo reflected
+/// about it, else the cosine hemisphere. `f` and `pdf` come from
+/// `eval_pdf(wi)` at the returned direction, so they equal the model's
+/// eval/pdf exactly and f/pdf is that of the mixture density (Veach 1997,
+/// §9.2.2, one-sample model). `None` when wo is below the surface, the half
+/// vector faces away from wo (or is not finite), wi falls below, or pdf = 0.
+#[inline]
+pub fn sample_lobe_or_cosine(
+    wo: Vec3,
+    u_lobe: f32,
+    u: Vec2,
+    p_lobe: f32,
+    sample_half: impl FnOnce(Vec2) -> Vec3,
+    eval_pdf: impl FnOnce(Vec3) -> (Rgb, f32),
+) -> Option<BrdfSample> {
+    if wo.z <= 0.0 {
+        return None;
+    }
+    let wi = if u_lobe < p_lobe {
+        let h = sample_half(u);
+        if wo.dot(h) <= 0.0 || !h.is_finite() {
+            return None;
+        }
+        reflect(wo, h)
+    } else {
+        sample_cosine_hemisphere(u)
+    };
+    if wi.z <= 0.0 {
+        return None;
+    }
+    let (f, pdf) = eval_pdf(wi);
+    (pdf > 0.0).then_some(BrdfSample { wi, f, pdf })
 }
 
 /// Schlick's Fresnel weight (1 − cos)⁵ (Schlick 1994) for cos = |v·h|,

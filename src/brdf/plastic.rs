@@ -54,10 +54,10 @@
 
 use glam::{Vec2, Vec3};
 
-use super::microfacet::{reflect, GgxDistribution, MIN_ALPHA};
+use super::microfacet::{reflect, sample_lobe_or_cosine, GgxDistribution, MIN_ALPHA};
 use super::{check_range, check_unit_rgb, BrdfSample};
 use crate::color::{luminance, Rgb};
-use crate::math::sampling::{cosine_hemisphere_pdf, sample_cosine_hemisphere};
+use crate::math::sampling::cosine_hemisphere_pdf;
 use crate::math::INV_PI;
 
 /// Number of μ nodes of the coat-albedo table.
@@ -223,24 +223,14 @@ impl GgxPlastic {
     /// None when wo or the sampled wi is below the surface.
     #[inline]
     pub fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BrdfSample> {
-        if wo.z <= 0.0 {
-            return None;
-        }
-        let wi = if u_lobe < self.specular_probability(wo.z) {
-            let h = self.distribution().sample_visible_normal(wo, u);
-            if h == Vec3::ZERO {
-                return None;
-            }
-            reflect(wo, h)
-        } else {
-            sample_cosine_hemisphere(u)
-        };
-        if wi.z <= 0.0 {
-            return None;
-        }
-        // Evaluate at the returned wi so that f and pdf equal eval/pdf exactly.
-        let (f, pdf) = self.eval_pdf(wo, wi);
-        (pdf > 0.0).then_some(BrdfSample { wi, f, pdf })
+        sample_lobe_or_cosine(
+            wo,
+            u_lobe,
+            u,
+            self.specular_probability(wo.z),
+            |u| self.distribution().sample_visible_normal(wo, u),
+            |wi| self.eval_pdf(wo, wi),
+        )
     }
 }
 
