@@ -203,6 +203,12 @@ pub struct RenderOptions {
     #[arg(long, value_name = "K", default_value_t = settings::DEFAULT_RADIANCE_VERTEX_SAMPLES,
           value_parser = clap::value_parser!(u32).range(1..=64))]
     pub vertex_samples: u32,
+    /// Camera rays per pixel sample that estimate the directly seen emission at
+    /// pixels on the edge of an emitting surface (an area light's border); 1 turns
+    /// it off. Any integrator.
+    #[arg(long, value_name = "M", default_value_t = settings::DEFAULT_EMITTER_SAMPLES,
+          value_parser = clap::value_parser!(u32).range(1..=settings::MAX_EMITTER_SAMPLES as i64))]
+    pub emitter_samples: u32,
     /// BRDF library and data folders: the global `--brdfs` / `--data`, filled in by `commands::run`.
     #[arg(skip)]
     pub library: crate::scene::LibraryLocation,

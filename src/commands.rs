@@ -104,6 +104,7 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
         max_depth: options.max_depth,
         integrator: options.integrator,
         threads: options.threads,
+        emitter_samples: options.emitter_samples,
         cache: crate::settings::CacheSettings {
             quality: options.quality,
             metric: options.cache_metric,

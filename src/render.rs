@@ -4,6 +4,27 @@
 //! by (seed, pixel, sample index), each pixel is accumulated by one task in a
 //! fixed sample order, and tile results (pixels and counters) are merged in
 //! tile order, so the image and the counters are identical for any thread count.
+//!
+//! # Emitter edges
+//! A pixel straddling the silhouette of an emitting surface (an area light's
+//! border) is a binary integrand of huge contrast:
+//! at N samples its estimate of the directly seen emission ∫ Le dx has
+//! variance ≈ p(1 − p) Le² / N for coverage p. There, each pixel sample adds
+//! the control-variate term `(1/M) Σ_m Le(x_m) − Le(x)`: M extra camera rays
+//! at positions x_m from their own Sobol stream (indices s·M + m, so the N·M
+//! positions of a pixel are one stratified set), minus the emission of the
+//! sample's own ray. Its expectation is zero, so the pixel stays unbiased;
+//! the directly seen emission is then estimated from N·M positions.
+//! Which pixels: those whose 3 × 3 neighbourhood of pixel-centre rays holds
+//! both rays that see emission and rays that do not (a pre-pass of one ray
+//! per pixel, independent of the samples, so the choice adds no bias; an
+//! emitter thinner than a pixel between centres is missed and just keeps
+//! the plain estimate). `--emitter-samples 1` turns it off.
+//!
+//! The environment is not treated so: its silhouettes (every object's
+//! outline against the sky) cover many pixels at a contrast that is rarely
+//! high, so the extra rays cost more than they remove (`metal_rough_spheres`,
+//! a grey sky: 2 s more for a 1 % lower error, README).
 
 use std::io::IsTerminal;
 use std::time::Instant;
@@ -16,6 +37,7 @@ use crate::camera::PerspectiveCamera;
 use crate::color::Rgb;
 use crate::film::PixelAccumulator;
 use crate::image_io::Image;
+use crate::integrators::path::primary_surface_emission;
 use crate::integrators::Integrator;
 use crate::math::Sampler;
 use crate::scene::Scene;
@@ -24,6 +46,8 @@ use crate::stats::Counters;
 
 /// Sampler domain of camera paths (other passes, e.g. cache gathers, use others).
 pub const DOMAIN_CAMERA: u32 = 0;
+/// Sampler domain of the extra emission rays at emitter edges.
+pub const DOMAIN_EMITTER_EDGE: u32 = 0x6564_6765;
 
 /// What a render returns.
 pub struct RenderOutput {
@@ -76,6 +100,12 @@ pub fn render<I: Integrator>(
         ProgressBar::hidden()
     };
 
+    let edges = if settings.emitter_samples > 1 {
+        emitter_edge_pixels(scene, camera, w, h)
+    } else {
+        Vec::new()
+    };
+    let m = settings.emitter_samples;
     let render_tile = |tile: &Tile| -> (Vec<(Rgb, Rgb)>, Counters) {
         let mut counters = Counters::default();
         let mut pixels = Vec::with_capacity((tile.x1 - tile.x0) * (tile.y1 - tile.y0));
@@ -89,7 +119,23 @@ pub fn render<I: Integrator>(
                     let ray = camera.generate_ray(Vec2::new(x as f32, y as f32) + jitter);
                     counters.camera_rays += 1;
                     counters.samples += 1;
-                    let l = integrator.li(scene, ray, &mut sampler, &mut counters);
+                    let mut l = integrator.li(scene, ray, &mut sampler, &mut counters);
+                    if edges.get(pixel_index as usize).copied().unwrap_or(false) {
+                        // Control variate at an emitter edge (module doc).
+                        let mut mean = Rgb::ZERO;
+                        for k in 0..m {
+                            let mut e = Sampler::new(
+                                settings.seed,
+                                DOMAIN_EMITTER_EDGE,
+                                pixel_index,
+                                s * m + k,
+                            );
+                            let p = Vec2::new(x as f32, y as f32) + e.next_2d();
+                            mean += primary_surface_emission(scene, &camera.generate_ray(p));
+                        }
+                        l += mean / m as f32 - primary_surface_emission(scene, &ray);
+                        counters.rays += u64::from(m) + 1;
+                    }
                     if l.is_finite() {
                         acc.add(l);
                     } else {
@@ -143,4 +189,35 @@ pub fn render<I: Integrator>(
         seconds,
         threads,
     }
+}
+
+/// Per pixel (row-major): whether its 3 × 3 neighbourhood of pixel-centre
+/// rays mixes rays that see surface emission with rays that do not (module
+/// doc).
+pub fn emitter_edge_pixels(
+    scene: &Scene,
+    camera: &PerspectiveCamera,
+    w: usize,
+    h: usize,
+) -> Vec<bool> {
+    let sees: Vec<bool> = (0..w * h)
+        .into_par_iter()
+        .map(|i| {
+            let p = Vec2::new((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);
+            primary_surface_emission(scene, &camera.generate_ray(p)).max_element() > 0.0
+        })
+        .collect();
+    (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let (mut any, mut all) = (false, true);
+            for yy in y.saturating_sub(1)..(y + 2).min(h) {
+                for xx in x.saturating_sub(1)..(x + 2).min(w) {
+                    any |= sees[yy * w + xx];
+                    all &= sees[yy * w + xx];
+                }
+            }
+            any && !all
+        })
+        .collect()
 }

@@ -67,6 +67,11 @@ pub const DEFAULT_RADIANCE_TOLERANCE: f64 = 0.05;
 /// has the lowest error × time or within 15 % of it on each; k = 4 wins on
 /// the two sphere scenes and loses 20–90 % on the others.
 pub const DEFAULT_RADIANCE_VERTEX_SAMPLES: u32 = 2;
+/// Emission rays per pixel sample at emitter-edge pixels (README, "Emitter
+/// edges": measured error × time on the default scene).
+pub const DEFAULT_EMITTER_SAMPLES: u32 = 8;
+/// Upper bound of `--emitter-samples`.
+pub const MAX_EMITTER_SAMPLES: u32 = 256;
 /// BRDF samples the overture follows from a non-cached camera hit to place
 /// depth-2 records on the surfaces it reflects. Measured (error × time at the
 /// other defaults, README): 1 beats 2, 4 and 8 by 3–19 % on the default
@@ -187,6 +192,9 @@ pub struct RenderSettings {
     pub cache: CacheSettings,
     /// Radiance-cache parameters (`--integrator radiance-cache`).
     pub radiance: RadianceSettings,
+    /// Camera rays per pixel sample estimating the directly seen emission at
+    /// pixels on an emitter's edge (`render.rs`, "Emitter edges"); 1: off.
+    pub emitter_samples: u32,
 }
 
 impl Default for RenderSettings {
@@ -202,6 +210,7 @@ impl Default for RenderSettings {
             threads: None,
             cache: CacheSettings::default(),
             radiance: RadianceSettings::default(),
+            emitter_samples: DEFAULT_EMITTER_SAMPLES,
         }
     }
 }
@@ -232,6 +241,12 @@ impl RenderSettings {
             return Err(format!(
                 "--max-depth {} out of range 1..={MAX_DEPTH_LIMIT}",
                 self.max_depth
+            ));
+        }
+        if self.emitter_samples == 0 || self.emitter_samples > MAX_EMITTER_SAMPLES {
+            return Err(format!(
+                "--emitter-samples {} out of range 1..={MAX_EMITTER_SAMPLES}",
+                self.emitter_samples
             ));
         }
         if self.threads == Some(0) || self.threads.is_some_and(|t| t > 1024) {

@@ -322,3 +322,78 @@ fn environment_map_lights_a_plane_by_its_irradiance() {
         "{mean} vs {expected}"
     );
 }
+
+/// Pixels on an emitter's silhouette (`render.rs`, "Emitter edges"): with M
+/// emission rays per sample the directly seen emission is estimated from N·M
+/// positions, without bias, and nothing changes elsewhere. Truth: the
+/// coverage integral by a 64 × 64 midpoint grid per pixel (its error, a few
+/// grid cells along the edge, is < 0.1 % of Le per pixel).
+#[test]
+fn emitter_edge_samples_lower_silhouette_error() {
+    let le = 10.0;
+    let mut desc = scenes::description(scenes::camera_at(Vec3::new(0.0, 0.0, 4.0), 40.0));
+    let mut light = scenes::lambert(Vec3::ZERO);
+    light.emissive = Vec3::splat(le);
+    desc.materials.push(light);
+    scenes::push_flat(&mut desc.mesh, &scenes::icosphere(3), 0);
+    let scene = Scene::from_description(Path::new("emitter-edge"), desc, None);
+    // Depth 1: the image is the directly seen emission alone.
+    let plain = RenderSettings {
+        emitter_samples: 1,
+        ..settings(32, 16, 1)
+    };
+    let split = RenderSettings {
+        emitter_samples: 8,
+        ..plain.clone()
+    };
+    let camera = scene.camera(None, 32, 32).unwrap();
+    let a = render_with(&scene, &camera, &plain, false).image;
+    let b = render_with(&scene, &camera, &split, false).image;
+    let edges = radcache::render::emitter_edge_pixels(&scene, &camera, 32, 32);
+    let n = edges.iter().filter(|&&e| e).count();
+    assert!(n >= 40, "{n} edge pixels");
+
+    let (mut err_a, mut err_b, mut sum_diff, mut sum_ref) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for (i, &edge) in edges.iter().enumerate() {
+        if !edge {
+            // Same seeds, no control variate: bit-identical.
+            assert_eq!(a.pixels[i], b.pixels[i], "pixel {i} changed off the edge");
+            continue;
+        }
+        let (x, y) = ((i % 32) as f32, (i / 32) as f32);
+        let mut truth = 0.0f64;
+        for gy in 0..64 {
+            for gx in 0..64 {
+                let p = glam::Vec2::new(x + (gx as f32 + 0.5) / 64.0, y + (gy as f32 + 0.5) / 64.0);
+                let ray = camera.generate_ray(p);
+                truth += f64::from(
+                    radcache::integrators::path::primary_surface_emission(&scene, &ray)[0],
+                );
+            }
+        }
+        truth /= 4096.0;
+        err_a += (f64::from(a.pixels[i][0]) - truth).powi(2);
+        err_b += (f64::from(b.pixels[i][0]) - truth).powi(2);
+        sum_diff += f64::from(b.pixels[i][0]) - truth;
+        sum_ref += truth;
+    }
+    eprintln!(
+        "edge pixels {n}: squared error {err_a:.4} -> {err_b:.4}, bias {:.3} %",
+        100.0 * sum_diff / sum_ref
+    );
+    // N·M = 128 positions instead of 16: for independent samples the squared
+    // error falls 8×; M/2 = 4× leaves room for the plain estimate's own Sobol
+    // stratification, which the extra positions improve on less.
+    assert!(
+        err_b < err_a / 4.0,
+        "edge error {err_b:.4} vs plain {err_a:.4}"
+    );
+    // Unbiased: per pixel σ ≤ Le·0.5/√128 (independent samples), so the sum
+    // over n ≥ 40 pixels has σ ≤ 0.044·Le·√n against Σ truth ≈ 0.5·n·Le:
+    // relative σ ≤ 1.4 %; 4 % ≈ 3σ. A missing `− Le(x)` would be +100 %.
+    assert!(
+        (sum_diff / sum_ref).abs() < 0.04,
+        "edge pixels' sum off by {:.2} %",
+        100.0 * sum_diff / sum_ref
+    );
+}

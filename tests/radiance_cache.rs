@@ -263,9 +263,13 @@ fn settings(width: usize, spp: u32, integrator: IntegratorKind) -> RenderSetting
 /// On the default scene at 64 × 64 the radiance cache at its defaults beats
 /// the path tracer at 256 spp (issue 6's target: relMSE ≤ the path tracer's at
 /// 256 spp), both against a 2048-spp path-traced reference with another seed;
-/// with the cache's quality raised (κ = 2) the error falls. Measured (this
-/// machine): path 256 spp 8.2e-4, cache κ = 1 3.7e-4, κ = 2 3.6e-4 (both
-/// include the reference's own noise, ≈ 1e-4 at 2048 spp).
+/// with the cache's quality raised (κ = 4, 2 × 2 gather strata) the error
+/// falls. The quality runs use 256 spp in the final pass, so that the pixel
+/// noise at 64 spp (direct light, antialiasing), which no cache setting
+/// touches, does not hide the cache's own error. Measured (this machine):
+/// path 256 spp 8.2e-4; cache at 64 spp 3.2e-4; at 256 spp κ = 1 2.4e-4,
+/// κ = 2 2.2e-4, κ = 4 1.7e-4 (all include the reference's own noise,
+/// ≈ 1e-4 at 2048 spp).
 #[test]
 fn converges_to_path_tracer_on_default_scene() {
     let scene = default_scene();
@@ -282,8 +286,8 @@ fn converges_to_path_tracer_on_default_scene() {
     );
     let pt_err = compare(&pt.image, &reference).unwrap().relmse;
     let mut errors = Vec::new();
-    for (quality, strata) in [(1.0f32, 1u32), (2.0, 2)] {
-        let mut s = settings(width, 64, IntegratorKind::RadianceCache);
+    for (spp, quality, strata) in [(64, 1.0f32, 1u32), (256, 1.0, 1), (256, 4.0, 2)] {
+        let mut s = settings(width, spp, IntegratorKind::RadianceCache);
         s.cache = CacheSettings {
             quality,
             ..CacheSettings::default()
@@ -293,7 +297,7 @@ fn converges_to_path_tracer_on_default_scene() {
         let out = render_with(&scene, &camera, &s, false);
         let m = compare(&out.image, &reference).unwrap();
         eprintln!(
-            "κ = {quality}: relMSE {:.3e} (path 256 spp {pt_err:.3e}), lum ratio {:.4}",
+            "{spp} spp, κ = {quality}: relMSE {:.3e} (path 256 spp {pt_err:.3e}), lum ratio {:.4}",
             m.relmse, m.lum_ratio
         );
         assert!(
@@ -309,7 +313,7 @@ fn converges_to_path_tracer_on_default_scene() {
         errors[0]
     );
     assert!(
-        errors[1] < errors[0],
+        errors[2] < errors[1],
         "raising the quality did not lower the error: {errors:?}"
     );
 }

@@ -343,6 +343,23 @@ where
     trace_path(scene, params, ray, state, sampler, counters, split).0
 }
 
+/// The surface emission a camera ray's first segment contributes: Le at its
+/// hit (front face, or either side of a double-sided material), zero on a
+/// miss — the depth-1 surface term of [`trace_path`], which has no MIS weight
+/// at the camera vertex. (The environment is left out: `render.rs`,
+/// "Emitter edges".)
+pub fn primary_surface_emission(scene: &Scene, ray: &Ray) -> Rgb {
+    let Some(hit) = scene.intersect(ray) else {
+        return Rgb::ZERO;
+    };
+    let material = &scene.materials[hit.material as usize];
+    if (hit.front_face || material.double_sided) && material.emissive.max_element() > 0.0 {
+        emission_at(material, &scene.textures, hit.uv)
+    } else {
+        Rgb::ZERO
+    }
+}
+
 /// Path tracer parameters.
 #[derive(Clone, Copy, Debug)]
 pub struct PathIntegrator {
