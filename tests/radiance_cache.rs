@@ -605,3 +605,56 @@ fn glossy_radius_scale_keeps_boundary_error() {
         );
     }
 }
+
+/// A glossy conductor too sharp for the table (GGX α = 0.3: 20 % L2 error at
+/// 10 bands) but broad enough that its lower envelope carries a fifth of its
+/// albedo or more: the radiance cache shades that constant part from 2-band
+/// records and path traces the signed remainder (`cache::envelope`). Against
+/// a 1024-spp path-traced reference of another seed, at 16 spp and without
+/// vertex splitting: the mean luminance stays within 1 % (the split is
+/// unbiased; interpolation bias is what is left) and the error is below the
+/// path tracer's at the same spp (the envelope's indirect light comes from
+/// the cache instead of one BRDF sample). Measured: see the printed line.
+#[test]
+fn envelope_split_serves_a_glossy_conductor() {
+    let scene = glossy_floor_scene(0.3);
+    let width = 32;
+    let camera = scene.camera(None, width, width).unwrap();
+    let mut rs = settings(width, 1024, IntegratorKind::Path);
+    rs.seed = 99;
+    let reference = render_with(&scene, &camera, &rs, false).image;
+    let pt = render_with(
+        &scene,
+        &camera,
+        &settings(width, 16, IntegratorKind::Path),
+        false,
+    );
+    let pt_m = compare(&pt.image, &reference).unwrap();
+    let mut s = settings(width, 16, IntegratorKind::RadianceCache);
+    s.radiance.vertex_samples = 1;
+    let (rc, report) = render_with_report(&scene, &camera, &s, false);
+    let report = report.and_then(|r| r.into_radiance()).unwrap();
+    let floor = &report.materials[0].1;
+    let fraction = floor.envelope_albedo_fraction.unwrap_or(0.0);
+    let m = compare(&rc.image, &reference).unwrap();
+    eprintln!(
+        "envelope fraction {fraction:.3}: cache relMSE {:.3e} (lum ratio {:.4}), path {:.3e} (lum ratio {:.4})",
+        m.relmse, m.lum_ratio, pt_m.relmse, pt_m.lum_ratio
+    );
+    assert_eq!(
+        floor.mode,
+        radcache::cache::radiance::ShadingMode::LambertianSplit
+    );
+    assert!(fraction > 0.2, "envelope fraction {fraction}");
+    assert!(
+        (m.lum_ratio - 1.0).abs() < 0.01,
+        "lum ratio {}",
+        m.lum_ratio
+    );
+    assert!(
+        m.relmse < pt_m.relmse,
+        "cache {:.3e} vs path {:.3e}",
+        m.relmse,
+        pt_m.relmse
+    );
+}

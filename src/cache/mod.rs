@@ -65,6 +65,7 @@
 //!   not as pixel noise, and does not average out with more spp.
 
 pub mod debug;
+pub mod envelope;
 pub mod gather;
 pub mod index;
 pub mod overture;

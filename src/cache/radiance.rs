@@ -72,6 +72,7 @@ use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
+use super::envelope::LambertianEnvelope;
 use crate::brdf::hsh_table::HshBrdfTable;
 use crate::camera::PerspectiveCamera;
 use crate::color::Rgb;
@@ -108,8 +109,10 @@ pub enum ShadingMode {
     /// All of f_r from the cache through its HSH table (Σ λ_i f_i(wo)).
     Table,
     /// Too sharp for the table but with a Lambertian part k(wo)·ρ/π
-    /// ([`super::lambertian_part`]): that part from a 2-band record's
-    /// irradiance, the remainder path traced (as the irradiance cache does).
+    /// ([`super::lambertian_part`]) or, for BRDFs without an analytic one,
+    /// a tabulated lower envelope c(θo) ([`super::envelope`]): that part from
+    /// a 2-band record's irradiance, the remainder path traced (as the
+    /// irradiance cache does).
     LambertianSplit,
     /// Path traced with BRDF sampling (continuations use depth-2 records).
     #[default]
@@ -127,6 +130,9 @@ pub struct MaterialShading {
     /// Relative L2 projection error of f·cos at `bands` (at 10 when the table
     /// is not used; NaN when no table was baked).
     pub error: f64,
+    /// Mode `LambertianSplit` without an analytic Lambertian part: the
+    /// BRDF's tabulated lower envelope ([`super::envelope`]).
+    pub envelope: Option<LambertianEnvelope>,
 }
 
 /// ⟨cos θ, H_0^0⟩ = √(π/2) and ⟨cos θ, H_1^0⟩ = √(π/6): cos θ lies in the

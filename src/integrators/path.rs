@@ -87,6 +87,9 @@ pub struct Split {
     pub lambertian: Rgb,
     /// True when f_r is exactly that Lambertian part (nothing to continue).
     pub exact: bool,
+    /// Continue with the signed remainder f_r − lambertian (a tabulated
+    /// lower envelope, `cache::envelope`) instead of clamping it at zero.
+    pub signed: bool,
     /// Factor on this vertex's own light sample and BRDF continuation: 1,
     /// or 1/k when the hook split the vertex into k estimates and put the
     /// other k − 1 (already divided by k) into `radiance`.
@@ -100,6 +103,7 @@ impl Split {
             radiance,
             lambertian,
             exact,
+            signed: false,
             weight: 1.0,
         }
     }
@@ -187,6 +191,7 @@ pub fn continue_path(
     let (weight, f_continue) = match taken {
         None => (1.0, bs.f),
         Some(s) if s.exact => (s.weight, Rgb::ZERO),
+        Some(s) if s.signed => (s.weight, bs.f - s.lambertian),
         Some(s) => (s.weight, (bs.f - s.lambertian).max(Rgb::ZERO)),
     };
     let weight = weight * bs.wi.z.abs() / bs.pdf;

@@ -40,6 +40,7 @@ use super::path::{
 };
 use super::Integrator;
 use crate::brdf::hsh_table::{band_report, HshBrdfTable};
+use crate::cache::envelope::LambertianEnvelope;
 use crate::cache::lambertian_part;
 use crate::cache::radiance::{
     fill_radiance, irradiance, shade_clamped, FillContext, MaterialShading, RadianceCache,
@@ -125,16 +126,20 @@ impl RadianceCacheIntegrator<'_> {
         match shading.mode {
             ShadingMode::PathTraced => None,
             ShadingMode::LambertianSplit => {
-                let (lambertian, exact) = lambertian_part(v.brdf, v.wo)?;
+                let (lambertian, exact, signed) = match &shading.envelope {
+                    Some(e) => (e.at(v.wo), false, true),
+                    None => {
+                        let (l, exact) = lambertian_part(v.brdf, v.wo)?;
+                        (l, exact, false)
+                    }
+                };
                 let lambda = self
                     .cache
                     .lookup::<4>(v.hit.p, &v.frame, v.depth as u8, &self.metric);
                 self.counters.count(lambda.is_some());
-                Some(Split::cached(
-                    lambertian * irradiance(&lambda?),
-                    lambertian,
-                    exact,
-                ))
+                let mut split = Split::cached(lambertian * irradiance(&lambda?), lambertian, exact);
+                split.signed = signed;
+                Some(split)
             }
             ShadingMode::Table => {
                 let table = shading.table.as_deref()?;
@@ -181,7 +186,8 @@ fn is_black(brdf: &crate::brdf::AnyBrdf) -> bool {
 /// material's band report (16 θo nodes) gives the smallest band count within
 /// `tolerance` (or the forced `bands`), baked at that count →
 /// [`ShadingMode::Table`]; otherwise, if
-/// its BRDF has a Lambertian part (checked at normal incidence and 60°),
+/// its BRDF has a Lambertian part (checked at normal incidence and 60°) or
+/// a lower envelope holding ≥ 10 % of its albedo ([`LambertianEnvelope`]),
 /// [`ShadingMode::LambertianSplit`]; else path traced.
 pub fn material_shading(
     scene: &Scene,
@@ -201,17 +207,27 @@ pub fn material_shading(
         let has_lambertian = [glam::Vec3::Z, glam::Vec3::new(0.866, 0.0, 0.5)]
             .iter()
             .all(|&wo| lambertian_part(&brdf, wo).is_some());
-        let split_or_path = |error: f64| MaterialShading {
-            mode: if has_lambertian {
-                ShadingMode::LambertianSplit
-            } else {
-                ShadingMode::PathTraced
-            },
-            table: None,
-            bands: if has_lambertian { 2 } else { 0 },
-            error,
+        let textured = is_textured(m);
+        // Not cacheable: an analytic Lambertian part, else (untextured) the
+        // tabulated lower envelope, else path traced.
+        let split_or_path = |error: f64| {
+            let envelope = (!has_lambertian && !textured)
+                .then(|| LambertianEnvelope::compute(&brdf))
+                .flatten();
+            let split = has_lambertian || envelope.is_some();
+            MaterialShading {
+                mode: if split {
+                    ShadingMode::LambertianSplit
+                } else {
+                    ShadingMode::PathTraced
+                },
+                table: None,
+                bands: if split { 2 } else { 0 },
+                error,
+                envelope,
+            }
         };
-        if is_textured(m) {
+        if textured {
             out.push(split_or_path(f64::NAN));
             continue;
         }
@@ -224,6 +240,7 @@ pub fn material_shading(
                     table: Some(t.clone()),
                     bands: t.bands(),
                     error: t.band_report(tolerance).error(t.bands()),
+                    envelope: None,
                 },
                 None => split_or_path(f64::NAN),
             });
@@ -247,6 +264,7 @@ pub fn material_shading(
                     table: Some(table),
                     bands: n,
                     error: report.error(n),
+                    envelope: None,
                 }
             }
             None => split_or_path(report.error(max)),
@@ -276,6 +294,10 @@ pub struct MaterialShadingSummary {
     /// 0: path traced.
     pub bands: usize,
     pub projection_error: f64,
+    /// π c(0) / albedo(0) of the lower envelope a Lambertian split caches
+    /// (absent: no envelope; an analytic part or none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub envelope_albedo_fraction: Option<f32>,
 }
 
 impl RadianceCacheReport {
@@ -317,9 +339,13 @@ impl RadianceCacheReport {
             "gradient_limited": self.fill.gradient_limited,
             "slot_records": self.fill.slot_records,
             "cache_memory_bytes": self.cache.memory_bytes(),
-            "materials": self.materials.iter().map(|(n, s)| serde_json::json!({
-                "name": n, "mode": s.mode, "bands": s.bands, "projection_error": s.projection_error
-            })).collect::<Vec<_>>(),
+            "materials": self.materials.iter().map(|(n, s)| {
+                let mut m = serde_json::json!({ "name": n });
+                if let (Some(m), serde_json::Value::Object(s)) = (m.as_object_mut(), serde_json::json!(s)) {
+                    m.extend(s);
+                }
+                m
+            }).collect::<Vec<_>>(),
         })
     }
 }
@@ -387,6 +413,7 @@ pub fn render_radiance_cache(
                         mode: s.mode,
                         bands: s.bands,
                         projection_error: s.error,
+                        envelope_albedo_fraction: s.envelope.as_ref().map(|e| e.albedo_fraction),
                     },
                 )
             })
