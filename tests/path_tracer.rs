@@ -349,6 +349,17 @@ fn emitter_edge_samples_lower_silhouette_error() {
     let camera = scene.camera(None, 32, 32).unwrap();
     let a = render_with(&scene, &camera, &plain, false).image;
     let b = render_with(&scene, &camera, &split, false).image;
+    // The extra rays keep the image independent of the thread count.
+    let one_thread = RenderSettings {
+        threads: Some(1),
+        ..split.clone()
+    };
+    assert_eq!(
+        render_with(&scene, &camera, &one_thread, false)
+            .image
+            .pixels,
+        b.pixels
+    );
     let edges = radcache::render::emitter_edge_pixels(&scene, &camera, 32, 32);
     let n = edges.iter().filter(|&&e| e).count();
     assert!(n >= 40, "{n} edge pixels");
