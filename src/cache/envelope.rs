@@ -46,7 +46,11 @@ const PHI_I_STEPS: usize = 48;
 const PHI_O: [f32; 4] = [0.0, 0.25 * PI, 0.5 * PI, 0.75 * PI];
 /// The split is used when the envelope's albedo `π c(0)` is at least this
 /// fraction of the BRDF's directional albedo at normal incidence (max over
-/// channels); below it the records would cost more than they serve.
+/// channels): below it the records serve little of the reflected light.
+/// Not tuned: the split materials of the shipped scenes hold 18–90 %, so
+/// any threshold in [0.1, 0.18] gives the same images; 0.02 also splits five
+/// materials holding 2–10 % and changes error × time by −1 % to +6 %
+/// (README).
 pub const MIN_ALBEDO_FRACTION: f32 = 0.1;
 
 /// The tabulated lower envelope c(θo) (see the module doc).
