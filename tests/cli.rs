@@ -192,6 +192,11 @@ fn bad_command_lines_fail_cleanly() {
         &out,
     );
     assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--emitter-samples", "0"]),
+        "--emitter-samples",
+        &out,
+    );
+    assert_fails(
         &radcache(&["render", &scene, "-o", o, "--camera", "3"]),
         "--camera 3",
         &out,

@@ -21,6 +21,7 @@
 //! | `index.rs` | BVH over validity spheres, lock-free reads |
 //! | `overture.rs` | filling passes, radius clamps, deterministic merge, neighbour clamping |
 //! | `debug.rs` | record-placement view |
+//! | `envelope.rs` | lower envelope c(θo) = min f_r: the radiance cache's split of BRDFs without an analytic Lambertian part |
 //!
 //! # What is cached, and why this split is exact
 //! The cache is used only at the vertex found by the camera ray (depth 1),
