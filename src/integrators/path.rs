@@ -24,6 +24,7 @@ use crate::color::Rgb;
 use crate::geometry::{spawn_ray, Ray, SurfaceHit};
 use crate::lights::emission_at;
 use crate::math::{power_heuristic, Frame, Sampler};
+use crate::scene::description::Material;
 use crate::scene::Scene;
 use crate::stats::Counters;
 
@@ -259,8 +260,7 @@ where
         let material = &scene.materials[hit.material as usize];
 
         // Emission found by BRDF sampling, MIS-weighted against light sampling.
-        if (hit.front_face || material.double_sided) && material.emissive.max_element() > 0.0 {
-            let le = emission_at(material, &scene.textures, hit.uv);
+        if let Some(le) = surface_emission(scene, &hit, material) {
             let w = match scene.lights.triangle_light(hit.triangle) {
                 Some(light) if state.prev_pdf > 0.0 => power_heuristic(
                     state.prev_pdf,
@@ -358,11 +358,15 @@ pub fn primary_surface_emission(scene: &Scene, ray: &Ray) -> Rgb {
         return Rgb::ZERO;
     };
     let material = &scene.materials[hit.material as usize];
-    if (hit.front_face || material.double_sided) && material.emissive.max_element() > 0.0 {
-        emission_at(material, &scene.textures, hit.uv)
-    } else {
-        Rgb::ZERO
-    }
+    surface_emission(scene, &hit, material).unwrap_or(Rgb::ZERO)
+}
+
+/// Le of `hit` toward the ray: emissive materials emit from the front face,
+/// or from either side when double-sided; `None` when nothing is emitted.
+#[inline]
+fn surface_emission(scene: &Scene, hit: &SurfaceHit, material: &Material) -> Option<Rgb> {
+    ((hit.front_face || material.double_sided) && material.emissive.max_element() > 0.0)
+        .then(|| emission_at(material, &scene.textures, hit.uv))
 }
 
 /// Path tracer parameters.
