@@ -658,3 +658,74 @@ fn envelope_split_serves_a_glossy_conductor() {
         pt_m.relmse
     );
 }
+
+/// A signed remainder (`Split::signed`, the lower-envelope split) continues
+/// with f_r − c even where that is negative in every channel. With the
+/// sample streams fixed and Russian roulette off, each path's radiance is
+/// affine in c (NEE and emission weights do not depend on it, the
+/// throughput past the split vertex is (f_r − c) cos/pdf), so the second
+/// difference S(2c) − 2 S(c) + S(0) over the same samples is zero up to f32
+/// rounding (tolerance 1e-4 of the terms' magnitude; 2 × 32 × 64 paths of
+/// ≤ 4 segments). A path tracer that stopped paths with non-positive
+/// throughput would return the direct light alone for both c and 2c (c =
+/// 100 exceeds f_r of every default-scene material off its peaks), making
+/// the second difference the whole indirect light of S(0).
+#[test]
+fn signed_remainder_continues_with_negative_throughput() {
+    use radcache::integrators::path::{trace_camera, Split};
+    use radcache::math::Sampler;
+    let scene = default_scene();
+    let camera = scene.camera(None, 32, 32).unwrap();
+    let params = PathParams {
+        max_depth: 4,
+        rr_depth: 100,
+    };
+    let sum = |c: f32| {
+        let mut total = [0.0f64; 3];
+        for y in [8usize, 20] {
+            for x in 0..32usize {
+                let ray = camera.generate_ray(glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+                for i in 0..64 {
+                    let mut sampler = Sampler::new(3, 0, (y * 32 + x) as u32, i);
+                    let hook = |v: &radcache::integrators::path::Vertex,
+                                _: &mut Sampler,
+                                _: &mut Counters| {
+                        (v.depth == 1).then_some(Split {
+                            signed: true,
+                            ..Split::cached(Rgb::ZERO, Rgb::splat(c), false)
+                        })
+                    };
+                    let l = trace_camera(
+                        &scene,
+                        params,
+                        ray,
+                        &mut sampler,
+                        &mut Counters::default(),
+                        hook,
+                    );
+                    for (t, v) in total.iter_mut().zip(l.to_array()) {
+                        *t += f64::from(v);
+                    }
+                }
+            }
+        }
+        total
+    };
+    let c = 100.0;
+    let (s0, s1, s2) = (sum(0.0), sum(c), sum(2.0 * c));
+    for ch in 0..3 {
+        let second = s2[ch] - 2.0 * s1[ch] + s0[ch];
+        let scale = s0[ch].abs() + 2.0 * s1[ch].abs() + s2[ch].abs();
+        eprintln!(
+            "channel {ch}: S(0) {:.4e} S(c) {:.4e} S(2c) {:.4e} second difference {second:.3e}",
+            s0[ch], s1[ch], s2[ch]
+        );
+        assert!(
+            second.abs() <= 1e-4 * scale,
+            "channel {ch}: {second} vs {scale}"
+        );
+        // The remainder matters: S(c) differs from S(0) by far more than the
+        // tolerance (else the test could not see a stopped path).
+        assert!((s0[ch] - s1[ch]).abs() > 0.1 * s0[ch].abs(), "channel {ch}");
+    }
+}

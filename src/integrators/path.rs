@@ -203,14 +203,17 @@ pub fn continue_path(
         prev_p: v.hit.p,
         depth: v.depth + 1,
     };
-    if state.beta_emission.max_element() <= 0.0 {
+    // A signed remainder (`Split::signed`) makes both throughputs negative in
+    // some channels past its vertex: test for zero and take magnitudes
+    // (identical to `<= 0` / the max for the path tracer's non-negative ones).
+    if state.beta_emission == Rgb::ZERO {
         return None;
     }
     let ray = spawn_ray(v.hit.p, v.ng, v.frame.from_local(bs.wi));
 
     // Russian roulette (Mitsuba 3 `path`: q = min(max throughput, 0.95)).
     if state.depth > params.rr_depth {
-        let q = state.beta_emission.max_element().min(0.95);
+        let q = state.beta_emission.abs().max_element().min(0.95);
         if u_brdf[3] >= q {
             counters.russian_roulette_kills += 1;
             return None;
@@ -270,7 +273,7 @@ where
             };
             radiance += state.beta_emission * le * w;
         }
-        if state.depth >= params.max_depth || state.beta.max_element() <= 0.0 {
+        if state.depth >= params.max_depth || state.beta == Rgb::ZERO {
             break;
         }
 
