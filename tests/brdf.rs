@@ -515,11 +515,31 @@ fn chi2_test_count() -> usize {
         .iter()
         .filter(|c| matches!(c.brdf, AnyBrdf::Rgl(_)))
         .count();
-    (all_cases().len() - rgl) * THETA_O_DEGREES.len() + rgl * RGL_CHI2_THETA_O_DEGREES.len()
+    (all_cases().len() - rgl + gltf_cases().len()) * THETA_O_DEGREES.len()
+        + rgl * RGL_CHI2_THETA_O_DEGREES.len()
+}
+
+/// Which sampling strategy a chi-square test checks.
+#[derive(Clone, Copy)]
+enum Strategy {
+    /// `sample` against `pdf`.
+    Full,
+    /// `sample_remainder` against `eval_pdf_remainder` (Lambertian splits).
+    Remainder,
 }
 
 /// Chi-square test of `brdf.sample` against `brdf.pdf` at `wo`.
 fn chi2_of(brdf: &Model, wo: Vec3, seed: u64) -> common::chi2::Chi2Outcome {
+    chi2_of_strategy(brdf, wo, seed, Strategy::Full)
+}
+
+/// Chi-square test of one sampling strategy against its pdf at `wo`.
+fn chi2_of_strategy(
+    brdf: &Model,
+    wo: Vec3,
+    seed: u64,
+    strategy: Strategy,
+) -> common::chi2::Chi2Outcome {
     let test = Chi2Test {
         grid: CHI2_GRID,
         samples: CHI2_SAMPLES,
@@ -528,22 +548,36 @@ fn chi2_of(brdf: &Model, wo: Vec3, seed: u64) -> common::chi2::Chi2Outcome {
     test.run(
         |rng| {
             let u_lobe = rng.next_f32();
-            brdf.sample(wo, u_lobe, rng.next_vec2()).map(|s| s.wi)
+            let u = rng.next_vec2();
+            match strategy {
+                Strategy::Full => brdf.sample(wo, u_lobe, u),
+                Strategy::Remainder => brdf.sample_remainder(wo, u_lobe, u),
+            }
+            .map(|s| s.wi)
         },
-        |wi| brdf.pdf(wo, wi) as f64,
+        |wi| match strategy {
+            Strategy::Full => brdf.pdf(wo, wi) as f64,
+            Strategy::Remainder => brdf.eval_pdf_remainder(wo, wi).1 as f64,
+        },
     )
 }
 
 /// Runs the chi-square test for every case and θo; collects all failures.
 fn check_chi2(cases: &[Case], seed_base: u64) {
+    check_chi2_strategy(cases, seed_base, Strategy::Full);
+}
+
+/// [`check_chi2`] for one sampling strategy.
+fn check_chi2_strategy(cases: &[Case], seed_base: u64, strategy: Strategy) {
     let significance = sidak(FAMILY_SIGNIFICANCE, chi2_test_count());
     let mut failures = Vec::new();
     for (k, case) in cases.iter().enumerate() {
         for (t, &theta) in THETA_O_DEGREES.iter().enumerate() {
-            let outcome = chi2_of(
+            let outcome = chi2_of_strategy(
                 &case.brdf,
                 wo_at(theta),
                 seed_base + 16 * k as u64 + t as u64,
+                strategy,
             );
             let label = format!("{} θo={theta}°: {}", case.name, outcome.summary());
             println!("{label}");
@@ -587,6 +621,41 @@ fn chi2_conductor() {
 #[test]
 fn chi2_gltf_pbr() {
     check_chi2(&gltf_cases(), 3_000);
+}
+
+/// The continuation strategy past a Lambertian split (lobes chosen by what
+/// the split leaves): its draws follow its own pdf, and that pdf is the one
+/// MIS uses (`eval_pdf_remainder`), with the same f as `eval`.
+#[test]
+fn chi2_gltf_pbr_remainder() {
+    check_chi2_strategy(&gltf_cases(), 3_500, Strategy::Remainder);
+    let mut rng = Pcg32::new(11, 0);
+    for case in gltf_cases() {
+        for &theta in &THETA_O_DEGREES {
+            let wo = wo_at(theta);
+            for _ in 0..200 {
+                let Some(s) = case
+                    .brdf
+                    .sample_remainder(wo, rng.next_f32(), rng.next_vec2())
+                else {
+                    continue;
+                };
+                let (f, pdf) = case.brdf.eval_pdf_remainder(wo, s.wi);
+                assert!(
+                    close(s.f, case.brdf.eval(wo, s.wi), 1e-5, 1e-7) && close(s.f, f, 1e-5, 1e-7),
+                    "{} θo={theta}°: f {} vs {f}",
+                    case.name,
+                    s.f
+                );
+                assert!(
+                    (s.pdf - pdf).abs() <= 1e-5 * pdf.max(1e-7),
+                    "{} θo={theta}°: pdf {} vs {pdf}",
+                    case.name,
+                    s.pdf
+                );
+            }
+        }
+    }
 }
 
 #[test]

@@ -43,6 +43,11 @@
 //! base, or specular·max F0 = 1) and exactly 0 without a specular lobe
 //! (metallic 0 and specular 0). The pdf is the full mixture pdf, so MIS
 //! weights are correct whichever lobe produced a direction.
+//! `sample_remainder` / `eval_pdf_remainder` are the same mixture for
+//! continuing past a cache's Lambertian split k·baseColor/π
+//! (`lambertian_factor`): the diffuse albedo is replaced by what the split
+//! leaves of it, (1 − m)·s·(F_d(|v·h|_min) − F_d(cos(θo/2)))·baseColor, so
+//! most continuations sample the specular lobe that the split leaves.
 //!
 //! **Caveats.** Single scattering: rough metals lose energy (white albedo
 //! 0.31 at α = 1, θo = 0). The Appendix B dielectric is not energy conserving
@@ -151,33 +156,141 @@ impl GltfPbr {
         self.dielectric_f0
     }
 
-    /// Probability of sampling the specular lobe for outgoing cosine `cos_o` > 0.
+    /// The factor k(θo) of the Lambertian part k·baseColor/π that is a lower
+    /// bound of f_r for every wi (`cache::lambertian_part`): the diffuse
+    /// weight (1 − m)(1 − s·F_d(|v·h|)) at the smallest |v·h| over the upper
+    /// hemisphere, cos(π/4 + θo/2) (F_d grows as |v·h| falls); 1 without a
+    /// specular lobe.
     #[inline]
-    fn specular_probability(&self, cos_o: f32) -> f32 {
+    pub fn lambertian_factor(&self, cos_o: f32) -> f32 {
         let (m, s) = (self.metallic, self.specular_factor);
-        let has_specular = m > 0.0 || s > 0.0;
-        let has_diffuse =
-            m < 1.0 && self.base_color.max_element() > 0.0 && s * self.dielectric_f0_max < 1.0;
-        if !has_diffuse {
-            return if has_specular { 1.0 } else { 0.0 };
+        if self.is_lambertian() {
+            return 1.0;
         }
-        if !has_specular {
+        (1.0 - m) * (1.0 - s * self.fresnel_max(Self::min_cos_vh(cos_o)))
+    }
+
+    /// Smallest |v·h| over wi in the upper hemisphere for wo at cosine `cos_o`.
+    #[inline]
+    fn min_cos_vh(cos_o: f32) -> f32 {
+        let theta_o = cos_o.min(1.0).acos();
+        (std::f32::consts::FRAC_PI_4 + 0.5 * theta_o).cos().max(0.0)
+    }
+
+    /// max over channels of the dielectric Fresnel F_d at |v·h| = `cos`.
+    #[inline]
+    fn fresnel_max(&self, cos: f32) -> f32 {
+        self.dielectric_f0_max + (1.0 - self.dielectric_f0_max) * schlick_weight(cos)
+    }
+
+    /// Specular-lobe probability for sampling the remainder f_r − k·c/π of a
+    /// Lambertian split ([`lambertian_factor`](Self::lambertian_factor)):
+    /// the lobe albedos of [`specular_probability`](Self::specular_probability)
+    /// with the diffuse one replaced by what the split leaves of it,
+    /// (1 − m)·s·c·(F_d(|v·h|_min) − F_d(|v·h|₀)), where |v·h|₀ = cos(θo/2) is
+    /// the value at wi = n (a typical direction of the cosine lobe).
+    #[inline]
+    fn remainder_specular_probability(&self, cos_o: f32) -> f32 {
+        let Some(specular) = self.specular_albedo(cos_o) else {
             return 0.0;
+        };
+        if !self.has_diffuse() {
+            return 1.0;
         }
-        // Approximate lobe albedos with |v·h| ≈ cos θo.
-        let w = schlick_weight(cos_o);
-        let c = self.base_color;
-        let fresnel_dielectric = self.dielectric_f0 + (Rgb::ONE - self.dielectric_f0) * w;
-        let fresnel_metal = c + (Rgb::ONE - c) * w;
-        let fd_max = self.dielectric_f0_max + (1.0 - self.dielectric_f0_max) * w;
-        let specular = luminance((1.0 - m) * s * fresnel_dielectric + m * fresnel_metal);
-        let diffuse = luminance((1.0 - m) * (1.0 - s * fd_max) * c);
+        let (m, s) = (self.metallic, self.specular_factor);
+        let half = (0.5 * (1.0 + cos_o.clamp(0.0, 1.0))).sqrt();
+        let left = (self.fresnel_max(Self::min_cos_vh(cos_o)) - self.fresnel_max(half)).max(0.0);
+        let diffuse = luminance((1.0 - m) * s * left * self.base_color);
+        Self::lobe_probability(specular, diffuse)
+    }
+
+    /// True when the diffuse lobe is present (metallic < 1, non-black base,
+    /// specular·max F0 < 1).
+    #[inline]
+    fn has_diffuse(&self) -> bool {
+        self.metallic < 1.0
+            && self.base_color.max_element() > 0.0
+            && self.specular_factor * self.dielectric_f0_max < 1.0
+    }
+
+    /// Specular share of two lobe albedos, clamped to [0.1, 0.9] (a floor
+    /// against a poor estimate).
+    #[inline]
+    fn lobe_probability(specular: f32, diffuse: f32) -> f32 {
         let p = specular / (specular + diffuse);
-        // NaN-safe clamp (0/0 cannot occur: has_diffuse ⇒ diffuse > 0 up to rounding).
+        // NaN-safe clamp (0/0 cannot occur with both lobes present, up to rounding).
         if p.is_nan() {
             return 0.5;
         }
         p.clamp(MIN_LOBE_PROBABILITY, 1.0 - MIN_LOBE_PROBABILITY)
+    }
+
+    /// Approximate specular-lobe albedo (|v·h| ≈ cos θo); `None` without a lobe.
+    #[inline]
+    fn specular_albedo(&self, cos_o: f32) -> Option<f32> {
+        let (m, s) = (self.metallic, self.specular_factor);
+        if m <= 0.0 && s <= 0.0 {
+            return None;
+        }
+        let w = schlick_weight(cos_o);
+        let c = self.base_color;
+        let fresnel_dielectric = self.dielectric_f0 + (Rgb::ONE - self.dielectric_f0) * w;
+        let fresnel_metal = c + (Rgb::ONE - c) * w;
+        Some(luminance(
+            (1.0 - m) * s * fresnel_dielectric + m * fresnel_metal,
+        ))
+    }
+
+    /// [`sample`](Self::sample) with the lobe chosen for the remainder of a
+    /// Lambertian split; f is the full f_r, the pdf that mixture's.
+    #[inline]
+    pub fn sample_remainder(&self, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BrdfSample> {
+        self.sample_with_probability(wo, u_lobe, u, self.remainder_specular_probability(wo.z))
+    }
+
+    /// The lobe mixture with specular probability `p_spec`.
+    #[inline]
+    fn sample_with_probability(
+        &self,
+        wo: Vec3,
+        u_lobe: f32,
+        u: Vec2,
+        p_spec: f32,
+    ) -> Option<BrdfSample> {
+        sample_lobe_or_cosine(
+            wo,
+            u_lobe,
+            u,
+            p_spec,
+            |u| self.ggx.sample_visible_normal(wo, u),
+            |wi| self.eval_pdf_with_probability(wo, wi, Some(p_spec)),
+        )
+    }
+
+    /// `(eval, pdf)` of [`sample_remainder`](Self::sample_remainder).
+    #[inline]
+    pub fn eval_pdf_remainder(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+        if wo.z <= 0.0 {
+            return (Rgb::ZERO, 0.0);
+        }
+        self.eval_pdf_with_probability(wo, wi, Some(self.remainder_specular_probability(wo.z)))
+    }
+
+    /// Probability of sampling the specular lobe for outgoing cosine `cos_o` > 0.
+    #[inline]
+    fn specular_probability(&self, cos_o: f32) -> f32 {
+        let Some(specular) = self.specular_albedo(cos_o) else {
+            return 0.0;
+        };
+        if !self.has_diffuse() {
+            return 1.0;
+        }
+        // Approximate lobe albedos with |v·h| ≈ cos θo.
+        let m = self.metallic;
+        let fd_max = self.fresnel_max(cos_o);
+        let diffuse =
+            luminance((1.0 - m) * (1.0 - self.specular_factor * fd_max) * self.base_color);
+        Self::lobe_probability(specular, diffuse)
     }
 
     /// f_r (glTF Appendix B + KHR_materials_specular) at half vector `h`.
@@ -268,15 +381,7 @@ impl GltfPbr {
     /// when wo or the sampled wi is below the surface.
     #[inline]
     pub fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BrdfSample> {
-        let p_spec = self.specular_probability(wo.z);
-        sample_lobe_or_cosine(
-            wo,
-            u_lobe,
-            u,
-            p_spec,
-            |u| self.ggx.sample_visible_normal(wo, u),
-            |wi| self.eval_pdf_with_probability(wo, wi, Some(p_spec)),
-        )
+        self.sample_with_probability(wo, u_lobe, u, self.specular_probability(wo.z))
     }
 }
 

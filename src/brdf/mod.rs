@@ -265,6 +265,29 @@ impl AnyBrdf {
         );
         s
     }
+
+    /// [`sample`](Self::sample) for continuing past a Lambertian split
+    /// (`integrators::path::Split`): multi-lobe models whose split leaves
+    /// mostly their specular lobe pick lobes by what the split leaves (glTF
+    /// PBR); the others sample as usual. `f` is the full f_r, `pdf` this
+    /// strategy's, which [`eval_pdf_remainder`](Self::eval_pdf_remainder)
+    /// returns for MIS.
+    #[inline]
+    pub fn sample_remainder(&self, wo: Vec3, u_lobe: f32, u: Vec2) -> Option<BrdfSample> {
+        match self {
+            AnyBrdf::GltfPbr(b) => b.sample_remainder(wo, u_lobe, u),
+            _ => self.sample(wo, u_lobe, u),
+        }
+    }
+
+    /// `(eval, pdf)` of [`sample_remainder`](Self::sample_remainder).
+    #[inline]
+    pub fn eval_pdf_remainder(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+        match self {
+            AnyBrdf::GltfPbr(b) => b.eval_pdf_remainder(wo, wi),
+            _ => self.eval_pdf(wo, wi),
+        }
+    }
 }
 
 impl From<Lambertian> for AnyBrdf {

@@ -79,7 +79,6 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use glam::Vec3;
 
-use crate::brdf::microfacet::schlick_weight;
 use crate::brdf::AnyBrdf;
 use crate::color::Rgb;
 use crate::math::INV_PI;
@@ -134,16 +133,7 @@ pub fn lambertian_part(brdf: &AnyBrdf, wo: Vec3) -> Option<(Rgb, bool)> {
                 return None;
             }
             let exact = m == 0.0 && s == 0.0;
-            let k = if exact {
-                1.0
-            } else {
-                // Smallest |v·h| over the upper hemisphere: cos(π/4 + θo/2).
-                let theta_o = wo.z.min(1.0).acos();
-                let cos_min = (std::f32::consts::FRAC_PI_4 + 0.5 * theta_o).cos().max(0.0);
-                let f0 = b.dielectric_f0().max_element();
-                let fd_max = f0 + (1.0 - f0) * schlick_weight(cos_min);
-                (1.0 - m) * (1.0 - s * fd_max)
-            };
+            let k = b.lambertian_factor(wo.z);
             (k > 0.0).then_some((b.base_color * (k * INV_PI), exact))
         }
     }

@@ -131,7 +131,9 @@ pub fn shading_frame(hit: &SurfaceHit, double_sided: bool) -> (Frame, Vec3) {
 
 /// Next-event estimation at a vertex: one light sample (`u_light`: position
 /// on the light in components 0–1, light choice in 2), MIS-weighted against
-/// the BRDF (power heuristic), with unit throughput.
+/// the BRDF (power heuristic), with unit throughput. `remainder`: the
+/// vertex continues past a Lambertian split, whose BRDF strategy is
+/// [`AnyBrdf::sample_remainder`] (see [`remainder_sampling`]).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn direct_light(
@@ -142,6 +144,7 @@ pub fn direct_light(
     wo: Vec3,
     brdf: &AnyBrdf,
     u_light: [f32; 4],
+    remainder: bool,
     counters: &mut Counters,
 ) -> Rgb {
     let Some(ls) = scene.lights.sample(
@@ -155,7 +158,11 @@ pub fn direct_light(
         return Rgb::ZERO;
     };
     let wi = frame.to_local(ls.wi_world);
-    let (f, pdf_brdf) = brdf.eval_pdf(wo, wi);
+    let (f, pdf_brdf) = if remainder {
+        brdf.eval_pdf_remainder(wo, wi)
+    } else {
+        brdf.eval_pdf(wo, wi)
+    };
     let contribution = f * ls.radiance * wi.z.abs();
     if contribution.max_element() <= 0.0 || ls.pdf <= 0.0 {
         return Rgb::ZERO;
@@ -172,6 +179,18 @@ pub fn direct_light(
     contribution * (w / ls.pdf)
 }
 
+/// Whether the continuation past `taken` carries a remainder f_r − c with
+/// c ≠ 0 (a non-exact Lambertian split), sampled by
+/// [`AnyBrdf::sample_remainder`]: for glTF PBR the cached part is most of the
+/// diffuse lobe, so the lobe choice follows what is left (mostly the
+/// specular lobe) instead of spending most continuations on directions
+/// whose remainder is near zero. Unbiased with any lobe probability in
+/// (0, 1); the light sample's MIS weight uses the same pdf.
+#[inline]
+pub fn remainder_sampling(taken: Option<&Split>) -> bool {
+    taken.is_some_and(|s| !s.exact && s.lambertian != Rgb::ZERO)
+}
+
 /// The BRDF-sampled continuation of the vertex `v` for a path of throughput
 /// `beta` (`u_brdf`: direction in components 0–2, Russian roulette in 3):
 /// the next ray and its state, or `None` when the path ends. `taken` is what
@@ -186,9 +205,12 @@ pub fn continue_path(
     beta: Rgb,
     counters: &mut Counters,
 ) -> Option<(Ray, PathState)> {
-    let bs = v
-        .brdf
-        .sample(v.wo, u_brdf[2], Vec2::new(u_brdf[0], u_brdf[1]))?;
+    let u = Vec2::new(u_brdf[0], u_brdf[1]);
+    let bs = if remainder_sampling(taken) {
+        v.brdf.sample_remainder(v.wo, u_brdf[2], u)?
+    } else {
+        v.brdf.sample(v.wo, u_brdf[2], u)?
+    };
     let (weight, f_continue) = match taken {
         None => (1.0, bs.f),
         Some(s) if s.exact => (s.weight, Rgb::ZERO),
@@ -300,8 +322,19 @@ where
         }
 
         // Next-event estimation: one light sample, MIS-weighted against the BRDF.
-        radiance +=
-            state.beta * own * direct_light(scene, &hit, &frame, ng, wo, &brdf, u_light, counters);
+        radiance += state.beta
+            * own
+            * direct_light(
+                scene,
+                &hit,
+                &frame,
+                ng,
+                wo,
+                &brdf,
+                u_light,
+                remainder_sampling(taken.as_ref()),
+                counters,
+            );
 
         // Continue the path by sampling the BRDF.
         let Some((next_ray, next_state)) = continue_path(

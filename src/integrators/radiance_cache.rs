@@ -36,7 +36,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use super::path::{
-    continue_path, direct_light, trace_camera, trace_path, PathParams, Split, Vertex,
+    continue_path, direct_light, remainder_sampling, trace_camera, trace_path, PathParams, Split,
+    Vertex,
 };
 use super::Integrator;
 use crate::brdf::hsh_table::{band_report, HshBrdfTable};
@@ -100,7 +101,15 @@ impl RadianceCacheIntegrator<'_> {
             let u_light = sampler.next_4d();
             let u_brdf = sampler.next_4d();
             extra += direct_light(
-                scene, v.hit, &v.frame, v.ng, v.wo, v.brdf, u_light, counters,
+                scene,
+                v.hit,
+                &v.frame,
+                v.ng,
+                v.wo,
+                v.brdf,
+                u_light,
+                remainder_sampling(Some(&split)),
+                counters,
             );
             if let Some((ray, state)) =
                 continue_path(self.params, v, u_brdf, Some(&split), Rgb::ONE, counters)
