@@ -185,6 +185,13 @@ pub struct RenderOptions {
     /// Irradiance-cache quality κ (larger: smaller record radii, more records).
     #[arg(long, value_name = "κ", default_value_t = settings::DEFAULT_CACHE_QUALITY)]
     pub quality: f32,
+    /// Both caches: smallest record validity radius, in pixel footprints at the
+    /// record (a floor on record density; Tabellion & Lamorlette 2004).
+    #[arg(long, value_name = "PX", default_value_t = settings::DEFAULT_CACHE_MIN_RADIUS_PIXELS)]
+    pub min_radius_pixels: f32,
+    /// Both caches: largest record validity radius, in pixel footprints at the record.
+    #[arg(long, value_name = "PX", default_value_t = settings::DEFAULT_CACHE_MAX_RADIUS_PIXELS)]
+    pub max_radius_pixels: f32,
     /// Irradiance-cache error metric.
     #[arg(long, value_enum, default_value_t = settings::CacheMetric::TabellionLamorlette)]
     pub cache_metric: settings::CacheMetric,

@@ -108,6 +108,8 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
         cache: crate::settings::CacheSettings {
             quality: options.quality,
             metric: options.cache_metric,
+            min_radius_pixels: options.min_radius_pixels,
+            max_radius_pixels: options.max_radius_pixels,
             ..crate::settings::CacheSettings::default()
         },
         radiance: crate::settings::RadianceSettings {

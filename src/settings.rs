@@ -259,8 +259,14 @@ impl RenderSettings {
         if !(c.quality_adjustment > 0.0 && c.quality_adjustment <= 1.0) {
             return Err("cache quality adjustment must be in (0, 1]".to_string());
         }
-        if !(c.min_radius_pixels > 0.0 && c.min_radius_pixels <= c.max_radius_pixels) {
-            return Err("cache radius bounds must satisfy 0 < min <= max".to_string());
+        if !(c.min_radius_pixels.is_finite()
+            && c.min_radius_pixels > 0.0
+            && c.min_radius_pixels <= c.max_radius_pixels)
+        {
+            return Err(format!(
+                "--min-radius-pixels {} and --max-radius-pixels {} must satisfy 0 < min <= max",
+                c.min_radius_pixels, c.max_radius_pixels
+            ));
         }
         if c.gather_theta == 0 || c.gather_phi == 0 || c.gather_theta * c.gather_phi > 1 << 16 {
             return Err("cache gather M x N must be 1..=65536 rays".to_string());

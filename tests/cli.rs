@@ -197,6 +197,16 @@ fn bad_command_lines_fail_cleanly() {
         &out,
     );
     assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--min-radius-pixels", "0"]),
+        "--min-radius-pixels 0",
+        &out,
+    );
+    assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--min-radius-pixels", "30"]),
+        "--max-radius-pixels 20",
+        &out,
+    );
+    assert_fails(
         &radcache(&["render", &scene, "-o", o, "--camera", "3"]),
         "--camera 3",
         &out,
