@@ -192,6 +192,11 @@ pub struct RenderOptions {
     /// Both caches: largest record validity radius, in pixel footprints at the record.
     #[arg(long, value_name = "PX", default_value_t = settings::DEFAULT_CACHE_MAX_RADIUS_PIXELS)]
     pub max_radius_pixels: f32,
+    /// Both caches: normal cutoff α_max of the interpolation metric, in degrees
+    /// (default: 10 for the irradiance cache, 25 for the radiance cache, whose
+    /// records are rotated into the query frame).
+    #[arg(long, value_name = "DEG")]
+    pub max_angle: Option<f32>,
     /// Irradiance-cache error metric.
     #[arg(long, value_enum, default_value_t = settings::CacheMetric::TabellionLamorlette)]
     pub cache_metric: settings::CacheMetric,

@@ -110,6 +110,9 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
             metric: options.cache_metric,
             min_radius_pixels: options.min_radius_pixels,
             max_radius_pixels: options.max_radius_pixels,
+            max_angle_degrees: options
+                .max_angle
+                .unwrap_or(crate::settings::DEFAULT_CACHE_MAX_ANGLE_DEGREES),
             ..crate::settings::CacheSettings::default()
         },
         radiance: crate::settings::RadianceSettings {
@@ -117,6 +120,9 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
             tolerance: options.tolerance,
             rotation: options.rotation,
             vertex_samples: options.vertex_samples,
+            max_angle_degrees: options
+                .max_angle
+                .unwrap_or(crate::settings::DEFAULT_RADIANCE_MAX_ANGLE_DEGREES),
             ..crate::settings::RadianceSettings::default()
         },
         ..RenderSettings::default()

@@ -44,8 +44,17 @@ pub const DEFAULT_CACHE_MAX_RADIUS_PIXELS: f32 = 20.0;
 pub const DEFAULT_CACHE_GATHER_THETA: u32 = 16;
 /// Gather strata in φ (N = π M is the usual choice).
 pub const DEFAULT_CACHE_GATHER_PHI: u32 = 48;
-/// Normal cutoff α_max of the Tabellion–Lamorlette metric, in degrees.
+/// Normal cutoff α_max of the Tabellion–Lamorlette metric, in degrees
+/// (irradiance cache: a record's irradiance is not rotated, so its normal
+/// tolerance is the metric's).
 pub const DEFAULT_CACHE_MAX_ANGLE_DEGREES: f32 = 10.0;
+/// α_max of the radiance cache: its records are rotated into the query frame
+/// (z-rotation + tilt table to 45°), so they tolerate more normal deviation
+/// than irradiance records; the limit left is the hemisphere wedge the
+/// record never saw. Measured (error × time vs 10°; `cache::radiance`
+/// module doc): roughness_spheres −10 %, metal_rough_spheres −28 %, flat
+/// scenes unchanged; saturates by 25° (35° gives the same).
+pub const DEFAULT_RADIANCE_MAX_ANGLE_DEGREES: f32 = 25.0;
 /// Overture pixel spacings, coarse to fine; the last one is followed by the
 /// read-only final pass.
 pub const DEFAULT_CACHE_OVERTURE_SPACINGS: [u32; 4] = [8, 4, 2, 1];
@@ -107,6 +116,9 @@ pub struct RadianceSettings {
     pub rotation: RotationMode,
     /// Estimates per camera-path vertex the cache does not serve.
     pub vertex_samples: u32,
+    /// α_max of the interpolation metric (the irradiance cache's is
+    /// `CacheSettings::max_angle_degrees`).
+    pub max_angle_degrees: f32,
 }
 
 impl Default for RadianceSettings {
@@ -119,6 +131,7 @@ impl Default for RadianceSettings {
             probes: DEFAULT_RADIANCE_PROBES,
             rotation: RotationMode::Exact,
             vertex_samples: DEFAULT_RADIANCE_VERTEX_SAMPLES,
+            max_angle_degrees: DEFAULT_RADIANCE_MAX_ANGLE_DEGREES,
         }
     }
 }
@@ -270,6 +283,16 @@ impl RenderSettings {
         }
         if c.gather_theta == 0 || c.gather_phi == 0 || c.gather_theta * c.gather_phi > 1 << 16 {
             return Err("cache gather M x N must be 1..=65536 rays".to_string());
+        }
+        for (name, a) in [
+            ("irradiance", c.max_angle_degrees),
+            ("radiance", self.radiance.max_angle_degrees),
+        ] {
+            if !(a > 0.0 && a <= 90.0) {
+                return Err(format!(
+                    "--max-angle {a} ({name} cache) must be in (0, 90] degrees"
+                ));
+            }
         }
         let r = &self.radiance;
         if r.bands.is_some_and(|b| !(2..=10).contains(&b)) {

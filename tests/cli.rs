@@ -207,6 +207,16 @@ fn bad_command_lines_fail_cleanly() {
         &out,
     );
     assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--max-angle", "0"]),
+        "--max-angle 0",
+        &out,
+    );
+    assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--max-angle", "91"]),
+        "--max-angle 91",
+        &out,
+    );
+    assert_fails(
         &radcache(&["render", &scene, "-o", o, "--camera", "3"]),
         "--camera 3",
         &out,

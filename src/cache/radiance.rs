@@ -43,7 +43,15 @@
 //! `Λ_k + (Δp·t_k) ∂Λ/∂t + (Δp·b_k) ∂Λ/∂b`, truncated to B bands, rotated
 //! into the query frame (z-rotations + tabulated tilt, [`crate::hsh::Rotation`];
 //! records beyond the tilt table's range are skipped) and averaged with
-//! weights w_k.
+//! weights w_k. The metric's normal cutoff α_max is the radiance cache's own
+//! (`RadianceSettings::max_angle_degrees`, 25°, vs the irradiance cache's
+//! 10°): rotation carries the incident field into the query frame, so what
+//! limits the tilt is only the wedge below the record's horizon (taken as
+//! zero). On curved scenes 10° → 25° keeps the error and drops records
+//! (`radcache render … --integrator radiance-cache --stats-json`, relMSE vs
+//! the README references): roughness_spheres 3.333 → 3.352e-4 at 7.02 →
+//! 6.27 s, metal_rough_spheres 1.579 → 1.616e-3 at 14.3 → 10.1 s; scenes of
+//! flat surfaces are unchanged; 35° is no better than 25°.
 //!
 //! # Rotation modes (`--rotation`)
 //! - `exact` (default): z-rotations and the tabulated tilt T(β), which takes
@@ -542,7 +550,7 @@ impl OvertureRecords for RadianceCache {
 pub fn fill_radiance(ctx: &FillContext) -> (RadianceCache, RadianceFillReport) {
     let settings = ctx.settings;
     let c = &settings.cache;
-    let metric = Metric::new(c.metric, c.quality, c.max_angle_degrees);
+    let metric = Metric::new(c.metric, c.quality, settings.radiance.max_angle_degrees);
     let mut cache = RadianceCache {
         use_gradients: c.use_gradients,
         rotation: settings.radiance.rotation,

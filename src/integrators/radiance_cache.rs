@@ -397,7 +397,7 @@ pub fn render_radiance_cache(
         metric: Metric::new(
             c.metric,
             c.quality * c.quality_adjustment,
-            c.max_angle_degrees,
+            rc.max_angle_degrees,
         ),
         params,
         counters: &counters,
