@@ -6,7 +6,9 @@
 //! NEE + MIS exactly as in the path tracer; if its BRDF has a Lambertian part
 //! k(wo)·ρ/π (see `cache`), that part's indirect light is k ρ/π · E from the
 //! cache and the BRDF-sampled continuation carries only the remainder
-//! f_r − k ρ/π; every other vertex (and a final-pass cache miss) is path traced.
+//! f_r − k ρ/π (lobes chosen by what is left, `path::BrdfStrategy`); when f_r
+//! is exactly Lambertian and there is no environment light the path ends
+//! there and the light sample carries all direct light; every other vertex (and a final-pass cache miss) is path traced.
 //! Before the final pass the overture passes fill the cache
 //! ([`crate::cache::overture`]); the final pass only reads it.
 
@@ -45,7 +47,7 @@ impl Integrator for IrradianceCacheIntegrator<'_> {
             let (lambertian, exact) = lambertian_part(v.brdf, v.wo)?;
             let e = self.cache.lookup(v.hit.p, v.frame.n, &self.metric);
             self.lookups.count(e.is_some());
-            Some(Split::cached(lambertian * e?, lambertian, exact))
+            Some(Split::cached(lambertian * e?, lambertian, exact).ending(scene))
         };
         trace_camera(scene, self.params, ray, sampler, counters, hook)
     }

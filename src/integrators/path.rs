@@ -86,8 +86,12 @@ pub struct Split {
     pub radiance: Rgb,
     /// The Lambertian part k·ρ/π of f_r subtracted before continuing the path.
     pub lambertian: Rgb,
-    /// True when f_r is exactly that Lambertian part (nothing to continue).
+    /// True when the cache serves all of f_r (a Table material, or f_r
+    /// exactly Lambertian): the continuation only collects emission.
     pub exact: bool,
+    /// An exact split whose path ends here, direct light from the light
+    /// sample alone ([`BrdfStrategy::None`]; set by [`Split::ending`]).
+    pub light_only: bool,
     /// Continue with the signed remainder f_r − lambertian (a tabulated
     /// lower envelope, `cache::envelope`) instead of clamping it at zero.
     pub signed: bool,
@@ -104,9 +108,20 @@ impl Split {
             radiance,
             lambertian,
             exact,
+            light_only: false,
             signed: false,
             weight: 1.0,
         }
+    }
+
+    /// This split, ending the path if it is exact and `scene` has no
+    /// environment light. (Under an environment the BRDF ray stays: MIS
+    /// with cosine sampling matters for a light that fills the hemisphere —
+    /// metal_rough_spheres, uniform sky: relMSE +6 % without it.)
+    #[inline]
+    pub fn ending(mut self, scene: &Scene) -> Split {
+        self.light_only = self.exact && scene.lights.environment.is_none();
+        self
     }
 }
 
@@ -129,11 +144,39 @@ pub fn shading_frame(hit: &SurfaceHit, double_sided: bool) -> (Frame, Vec3) {
     }
 }
 
+/// The BRDF-sampling strategy a vertex's light sample is MIS-weighted
+/// against (it must be the one its continuation uses).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BrdfStrategy {
+    /// [`AnyBrdf::sample`]: no split, or a split with nothing subtracted.
+    Full,
+    /// [`AnyBrdf::sample_remainder`]: past a non-exact Lambertian split.
+    Remainder,
+    /// No BRDF ray: the cache serves the whole f_r (an exact split) and the
+    /// scene has no environment ([`Split::ending`]), so the path ends and the
+    /// light sample carries all direct light (weight 1). Its continuation
+    /// would only have collected emission, which MIS gives almost entirely
+    /// to the light sample at such vertices (default scene: relMSE unchanged
+    /// to four digits, final pass −22 %). Unbiased: every emitter with
+    /// non-zero radiance and area is in the light set (`lights::LightSet::new`).
+    None,
+}
+
+impl BrdfStrategy {
+    /// The strategy at a vertex the hook answered with `taken`.
+    #[inline]
+    pub fn of(taken: Option<&Split>) -> BrdfStrategy {
+        match taken {
+            Some(s) if s.light_only => BrdfStrategy::None,
+            Some(s) if !s.exact && s.lambertian != Rgb::ZERO => BrdfStrategy::Remainder,
+            _ => BrdfStrategy::Full,
+        }
+    }
+}
+
 /// Next-event estimation at a vertex: one light sample (`u_light`: position
 /// on the light in components 0–1, light choice in 2), MIS-weighted against
-/// the BRDF (power heuristic), with unit throughput. `remainder`: the
-/// vertex continues past a Lambertian split, whose BRDF strategy is
-/// [`AnyBrdf::sample_remainder`] (see [`remainder_sampling`]).
+/// the vertex's BRDF strategy (power heuristic), with unit throughput.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn direct_light(
@@ -144,7 +187,7 @@ pub fn direct_light(
     wo: Vec3,
     brdf: &AnyBrdf,
     u_light: [f32; 4],
-    remainder: bool,
+    strategy: BrdfStrategy,
     counters: &mut Counters,
 ) -> Rgb {
     let Some(ls) = scene.lights.sample(
@@ -158,10 +201,10 @@ pub fn direct_light(
         return Rgb::ZERO;
     };
     let wi = frame.to_local(ls.wi_world);
-    let (f, pdf_brdf) = if remainder {
-        brdf.eval_pdf_remainder(wo, wi)
-    } else {
-        brdf.eval_pdf(wo, wi)
+    let (f, pdf_brdf) = match strategy {
+        BrdfStrategy::Full => brdf.eval_pdf(wo, wi),
+        BrdfStrategy::Remainder => brdf.eval_pdf_remainder(wo, wi),
+        BrdfStrategy::None => (brdf.eval(wo, wi), 0.0),
     };
     let contribution = f * ls.radiance * wi.z.abs();
     if contribution.max_element() <= 0.0 || ls.pdf <= 0.0 {
@@ -171,7 +214,7 @@ pub fn direct_light(
     if scene.occluded(&ls.shadow_ray) {
         return Rgb::ZERO;
     }
-    let w = if ls.is_delta {
+    let w = if ls.is_delta || strategy == BrdfStrategy::None {
         1.0
     } else {
         power_heuristic(ls.pdf, pdf_brdf)
@@ -179,23 +222,11 @@ pub fn direct_light(
     contribution * (w / ls.pdf)
 }
 
-/// Whether the continuation past `taken` carries a remainder f_r − c with
-/// c ≠ 0 (a non-exact Lambertian split), sampled by
-/// [`AnyBrdf::sample_remainder`]: for glTF PBR the cached part is most of the
-/// diffuse lobe, so the lobe choice follows what is left (mostly the
-/// specular lobe) instead of spending most continuations on directions
-/// whose remainder is near zero. Unbiased with any lobe probability in
-/// (0, 1); the light sample's MIS weight uses the same pdf.
-#[inline]
-pub fn remainder_sampling(taken: Option<&Split>) -> bool {
-    taken.is_some_and(|s| !s.exact && s.lambertian != Rgb::ZERO)
-}
-
 /// The BRDF-sampled continuation of the vertex `v` for a path of throughput
 /// `beta` (`u_brdf`: direction in components 0–2, Russian roulette in 3):
 /// the next ray and its state, or `None` when the path ends. `taken` is what
-/// the split hook returned: its Lambertian part is not continued and its
-/// weight scales the throughput.
+/// the split hook returned: its Lambertian part is not continued, its weight
+/// scales the throughput, and a light-only split ends the path.
 #[inline]
 pub fn continue_path(
     params: PathParams,
@@ -206,10 +237,15 @@ pub fn continue_path(
     counters: &mut Counters,
 ) -> Option<(Ray, PathState)> {
     let u = Vec2::new(u_brdf[0], u_brdf[1]);
-    let bs = if remainder_sampling(taken) {
-        v.brdf.sample_remainder(v.wo, u_brdf[2], u)?
-    } else {
-        v.brdf.sample(v.wo, u_brdf[2], u)?
+    let bs = match BrdfStrategy::of(taken) {
+        BrdfStrategy::Full => v.brdf.sample(v.wo, u_brdf[2], u)?,
+        // For glTF PBR the cached part is most of the diffuse lobe, so the
+        // lobe choice follows what is left (mostly the specular lobe)
+        // instead of spending most continuations on directions whose
+        // remainder is near zero; unbiased with any lobe probability in
+        // (0, 1), and the light sample's MIS uses the same pdf.
+        BrdfStrategy::Remainder => v.brdf.sample_remainder(v.wo, u_brdf[2], u)?,
+        BrdfStrategy::None => return None,
     };
     let (weight, f_continue) = match taken {
         None => (1.0, bs.f),
@@ -332,7 +368,7 @@ where
                 wo,
                 &brdf,
                 u_light,
-                remainder_sampling(taken.as_ref()),
+                BrdfStrategy::of(taken.as_ref()),
                 counters,
             );
 

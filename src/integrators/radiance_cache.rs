@@ -5,11 +5,13 @@
 //!
 //! Per pixel sample, at a vertex of depth d ∈ {1, 2} whose material is
 //! cached (its BRDF table meets the band tolerance, it is untextured):
-//! `L_o = Le + NEE(f_r) [MIS with the BRDF ray below] + max(0, Σ_i λ_i f_i(wo))`
-//! where λ are the interpolated records gathered at the same depth; the BRDF-
-//! sampled continuation only collects emission (MIS-weighted against NEE),
-//! since the cache holds the *indirect* incident radiance (gather rays skip
-//! the emission of the surfaces they hit first). Vertices that are not cached
+//! `L_o = Le + NEE(f_r) + max(0, Σ_i λ_i f_i(wo))` where λ are the
+//! interpolated records gathered at the same depth. The cache holds the
+//! *indirect* incident radiance (gather rays skip the emission of the
+//! surfaces they hit first), so a BRDF ray would only collect emission, which
+//! MIS gives almost entirely to the light sample at such vertices: without an
+//! environment light the path ends and the light sample takes weight 1
+//! (`path::BrdfStrategy::None`); with one, the BRDF ray stays for its MIS. Vertices that are not cached
 //! (sharp materials, textures, a cache miss, depth > 2) are path traced with
 //! BRDF importance sampling; their continuation reaches depth 2, where the
 //! depth-2 records placed by the overture's probes serve it.
@@ -36,8 +38,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use super::path::{
-    continue_path, direct_light, remainder_sampling, trace_camera, trace_path, PathParams, Split,
-    Vertex,
+    continue_path, direct_light, trace_camera, trace_path, BrdfStrategy, PathParams, Split, Vertex,
 };
 use super::Integrator;
 use crate::brdf::hsh_table::{band_report, HshBrdfTable};
@@ -89,7 +90,7 @@ impl RadianceCacheIntegrator<'_> {
         sampler: &mut Sampler,
         counters: &mut Counters,
     ) -> Option<Split> {
-        let cached = self.cached(v);
+        let cached = self.cached(scene, v);
         let exact = cached.as_ref().is_some_and(|s| s.exact);
         if v.depth != 1 || self.vertex_samples <= 1 || exact {
             return cached;
@@ -108,13 +109,13 @@ impl RadianceCacheIntegrator<'_> {
                 v.wo,
                 v.brdf,
                 u_light,
-                remainder_sampling(Some(&split)),
+                BrdfStrategy::of(Some(&split)),
                 counters,
             );
             if let Some((ray, state)) =
                 continue_path(self.params, v, u_brdf, Some(&split), Rgb::ONE, counters)
             {
-                let hook = |v: &Vertex, _: &mut Sampler, _: &mut Counters| self.cached(v);
+                let hook = |v: &Vertex, _: &mut Sampler, _: &mut Counters| self.cached(scene, v);
                 extra += trace_path(scene, self.params, ray, state, sampler, counters, hook).0;
             }
         }
@@ -127,7 +128,7 @@ impl RadianceCacheIntegrator<'_> {
     /// The cached part of vertex `v`: a Table material's shaded records, a
     /// Lambertian-split material's Lambertian part; `None` when the vertex
     /// is path traced (mode, depth > 2 or a cache miss).
-    fn cached(&self, v: &Vertex) -> Option<Split> {
+    fn cached(&self, scene: &Scene, v: &Vertex) -> Option<Split> {
         if v.depth > 2 {
             return None;
         }
@@ -146,7 +147,8 @@ impl RadianceCacheIntegrator<'_> {
                     .cache
                     .lookup::<4>(v.hit.p, &v.frame, v.depth as u8, &self.metric);
                 self.counters.count(lambda.is_some());
-                let mut split = Split::cached(lambertian * irradiance(&lambda?), lambertian, exact);
+                let mut split = Split::cached(lambertian * irradiance(&lambda?), lambertian, exact)
+                    .ending(scene);
                 split.signed = signed;
                 Some(split)
             }
@@ -165,7 +167,7 @@ impl RadianceCacheIntegrator<'_> {
                         .negative_clamps
                         .fetch_add(1, Ordering::Relaxed);
                 }
-                Some(Split::cached(radiance, Rgb::ZERO, true))
+                Some(Split::cached(radiance, Rgb::ZERO, true).ending(scene))
             }
         }
     }
