@@ -205,83 +205,107 @@ pub fn material_shading(
     tolerance: f64,
     forced_bands: Option<usize>,
 ) -> Vec<MaterialShading> {
-    let mut out: Vec<MaterialShading> = Vec::with_capacity(scene.materials.len());
-    let mut baked: Vec<(crate::brdf::AnyBrdf, usize, Arc<HshBrdfTable>)> = Vec::new();
+    use rayon::prelude::*;
+    // Untextured, unbound materials with equal BRDFs share one bake (and its
+    // table); the distinct ones are projected in parallel (a scene with many
+    // materials spends most of its bake here).
+    let brdfs: Vec<_> = scene
+        .materials
+        .iter()
+        .map(|m| m.brdf_at(&scene.textures, glam::Vec2::ZERO))
+        .collect();
+    let shareable =
+        |i: usize| !is_textured(&scene.materials[i]) && scene.materials[i].bound_brdf.is_none();
+    let first: Vec<usize> = (0..brdfs.len())
+        .map(|i| {
+            (0..i)
+                .find(|&j| shareable(i) && shareable(j) && brdfs[j] == brdfs[i])
+                .unwrap_or(i)
+        })
+        .collect();
+    let distinct: Vec<usize> = (0..brdfs.len()).filter(|&i| first[i] == i).collect();
+    let shaded: Vec<MaterialShading> = distinct
+        .par_iter()
+        .map(|&i| shade_material(&scene.materials[i], &brdfs[i], tolerance, forced_bands))
+        .collect();
+    first
+        .iter()
+        .map(|f| {
+            let k = distinct
+                .binary_search(f)
+                .expect("first occurrence is distinct");
+            shaded[k].clone()
+        })
+        .collect()
+}
+
+/// [`material_shading`] of one material whose BRDF (at uv 0) is `brdf`.
+fn shade_material(
+    m: &Material,
+    brdf: &crate::brdf::AnyBrdf,
+    tolerance: f64,
+    forced_bands: Option<usize>,
+) -> MaterialShading {
     let max = crate::hsh::MAX_BANDS;
-    for m in &scene.materials {
-        let brdf = m.brdf_at(&scene.textures, glam::Vec2::ZERO);
-        if !is_textured(m) && is_black(&brdf) {
-            // f_r = 0 (e.g. an emitter's black base): nothing to cache.
-            out.push(MaterialShading::default());
-            continue;
-        }
-        let has_lambertian = [glam::Vec3::Z, glam::Vec3::new(0.866, 0.0, 0.5)]
-            .iter()
-            .all(|&wo| lambertian_part(&brdf, wo).is_some());
-        let textured = is_textured(m);
-        // Not cacheable: an analytic Lambertian part, else (untextured) the
-        // tabulated lower envelope, else path traced.
-        let split_or_path = |error: f64| {
-            let envelope = (!has_lambertian && !textured)
-                .then(|| LambertianEnvelope::compute(&brdf))
-                .flatten();
-            let split = has_lambertian || envelope.is_some();
-            MaterialShading {
-                mode: if split {
-                    ShadingMode::LambertianSplit
-                } else {
-                    ShadingMode::PathTraced
-                },
-                table: None,
-                bands: if split { 2 } else { 0 },
-                error,
-                envelope,
-            }
-        };
-        if textured {
-            out.push(split_or_path(f64::NAN));
-            continue;
-        }
-        // A BRDF-library binding brings its baked table (band choice made by
-        // the library at the entry's tolerance) or none (not cacheable).
-        if m.bound_brdf.is_some() && forced_bands.is_none() {
-            out.push(match &m.bound_table {
-                Some(t) => MaterialShading {
-                    mode: ShadingMode::Table,
-                    table: Some(t.clone()),
-                    bands: t.bands(),
-                    error: t.band_report(tolerance).error(t.bands()),
-                    envelope: None,
-                },
-                None => split_or_path(f64::NAN),
-            });
-            continue;
-        }
-        // Band choice from the coarse report, then one bake at that count.
-        let report = band_report(&brdf, tolerance);
-        out.push(match forced_bands.or(report.chosen) {
-            Some(n) => {
-                let n = n.clamp(2, max);
-                let table = match baked.iter().find(|(b, k, _)| *b == brdf && *k == n) {
-                    Some((_, _, t)) => t.clone(),
-                    None => {
-                        let t = Arc::new(HshBrdfTable::bake_reported(&brdf, n, &report));
-                        baked.push((brdf, n, t.clone()));
-                        t
-                    }
-                };
-                MaterialShading {
-                    mode: ShadingMode::Table,
-                    table: Some(table),
-                    bands: n,
-                    error: report.error(n),
-                    envelope: None,
-                }
-            }
-            None => split_or_path(report.error(max)),
-        });
+    let textured = is_textured(m);
+    if !textured && is_black(brdf) {
+        // f_r = 0 (e.g. an emitter's black base): nothing to cache.
+        return MaterialShading::default();
     }
-    out
+    let has_lambertian = [glam::Vec3::Z, glam::Vec3::new(0.866, 0.0, 0.5)]
+        .iter()
+        .all(|&wo| lambertian_part(brdf, wo).is_some());
+    // Not cacheable: an analytic Lambertian part, else (untextured) the
+    // tabulated lower envelope, else path traced.
+    let split_or_path = |error: f64| {
+        let envelope = (!has_lambertian && !textured)
+            .then(|| LambertianEnvelope::compute(brdf))
+            .flatten();
+        let split = has_lambertian || envelope.is_some();
+        MaterialShading {
+            mode: if split {
+                ShadingMode::LambertianSplit
+            } else {
+                ShadingMode::PathTraced
+            },
+            table: None,
+            bands: if split { 2 } else { 0 },
+            error,
+            envelope,
+        }
+    };
+    if textured {
+        return split_or_path(f64::NAN);
+    }
+    // A BRDF-library binding brings its baked table (band choice made by
+    // the library at the entry's tolerance) or none (not cacheable).
+    if m.bound_brdf.is_some() && forced_bands.is_none() {
+        return match &m.bound_table {
+            Some(t) => MaterialShading {
+                mode: ShadingMode::Table,
+                table: Some(t.clone()),
+                bands: t.bands(),
+                error: t.band_report(tolerance).error(t.bands()),
+                envelope: None,
+            },
+            None => split_or_path(f64::NAN),
+        };
+    }
+    // Band choice from the coarse report, then one bake at that count.
+    let report = band_report(brdf, tolerance);
+    match forced_bands.or(report.chosen) {
+        Some(n) => {
+            let n = n.clamp(2, max);
+            MaterialShading {
+                mode: ShadingMode::Table,
+                table: Some(Arc::new(HshBrdfTable::bake_reported(brdf, n, &report))),
+                bands: n,
+                error: report.error(n),
+                envelope: None,
+            }
+        }
+        None => split_or_path(report.error(max)),
+    }
 }
 
 /// What the radiance cache did during a render (stats JSON, debug view).
