@@ -1,6 +1,6 @@
 //! The path tracer against the independent truth: Mitsuba 3.9.1's 8192-spp
-//! render of the default scene (`tests/data/reference/`, provenance in
-//! `tests/data/reference/PROVENANCE.md`).
+//! render of the default scene and its 4096-spp render of a glossier variant
+//! (`tests/data/reference/`, provenance in `tests/data/reference/PROVENANCE.md`).
 //!
 //! Bounds come from Mitsuba's own error at equal spp against the same reference
 //! (shared/reference/README.md, "Noise floor"): at 64 spp Mitsuba's `path` with
@@ -26,15 +26,25 @@ fn mean_lum(img: &Image, x0: usize, y0: usize, w: usize, h: usize) -> f64 {
     img.crop(x0, y0, w, h).mean_luminance()
 }
 
-#[test]
-fn default_scene_matches_mitsuba_at_64_spp() {
-    let reference = read_exr(&repo("tests/data/reference/cbox_gltf_mitsuba_8192spp.exr")).unwrap();
-    let scene = scene::load(
-        &repo("scenes/cbox_glossy/cbox.gltf"),
-        &SceneOptions::default(),
-        None,
-    )
-    .unwrap();
+/// Interior crops (x0, y0, w, h) of the 256×256 view of the default scene's
+/// geometry (shared by the variant): each holds ≥ 400 pixels × 64 spp, so the
+/// noise of its mean is ≲ 0.5 %; 2 % catches a wrong lobe on one material.
+const REGIONS: [(&str, usize, usize, usize, usize); 6] = [
+    ("sphere", 150, 182, 28, 24),
+    ("box front", 78, 120, 40, 80),
+    ("back wall", 140, 40, 56, 50),
+    ("floor", 60, 232, 80, 14),
+    ("red wall", 10, 60, 20, 120),
+    ("green wall", 224, 60, 20, 120),
+];
+
+/// Renders `scene` with the path tracer at 256×256, 64 spp, and checks it against
+/// the Mitsuba image `reference`: relMSE below `relmse_bound` (Mitsuba's own
+/// 64-spp error against the same reference, with the margin the caller derives),
+/// mean luminance within 1 % and each of [`REGIONS`] within 2 %.
+fn check_against_mitsuba(scene_path: &str, reference: &str, relmse_bound: f64) {
+    let reference = read_exr(&repo(reference)).unwrap();
+    let scene = scene::load(&repo(scene_path), &SceneOptions::default(), None).unwrap();
     let settings = RenderSettings {
         width: 256,
         height: 256,
@@ -45,11 +55,10 @@ fn default_scene_matches_mitsuba_at_64_spp() {
     let camera = scene.camera(None, 256, 256).unwrap();
     let out = render_with(&scene, &camera, &settings, false);
     let m = compare(&out.image, &reference).unwrap();
-    eprintln!("radcache 64 spp vs Mitsuba 8192 spp: {m}");
+    eprintln!("{scene_path}: radcache 64 spp vs Mitsuba: {m}");
 
     // The relMSE an unbiased render would have given its own per-pixel variance:
-    // E[(t − r)²] = Var[t] + bias² (+ the reference's own variance, 1/128 of
-    // Mitsuba's 64-spp variance, neglected).
+    // E[(t − r)²] = Var[t] + bias² (+ the reference's own variance, neglected).
     let predicted: f64 = out
         .variance
         .pixels
@@ -60,39 +69,24 @@ fn default_scene_matches_mitsuba_at_64_spp() {
         / (3 * reference.pixels.len()) as f64;
     eprintln!("relMSE predicted from the render's own variance: {predicted:.6}");
 
-    // Mitsuba at 64 spp: relMSE 0.00462. We allow 10 % above it for the run-to-run
-    // fluctuation of the statistic (dominated by rare bright paths; measured
-    // spread over seeds 0..4 in the closing note of the foundation issue).
     assert!(
-        m.relmse < 0.00462 * 1.10,
-        "relMSE {} above Mitsuba's own 64-spp noise floor",
+        m.relmse < relmse_bound,
+        "relMSE {} above Mitsuba's own 64-spp noise floor {relmse_bound}",
         m.relmse
     );
-    // Mean luminance: Mitsuba's own 64-spp ratio is 1.0009; the issue's bound is 1 %.
+    // Mean luminance: Mitsuba's own 64-spp ratios are within 0.15 %; the issue's bound is 1 %.
     assert!(
         (m.lum_ratio - 1.0).abs() < 0.01,
         "mean luminance ratio {}",
         m.lum_ratio
     );
-
-    // Per-object means over interior crops (pixel boxes well inside each object in
-    // the 256×256 view): each crop holds ≥ 400 pixels × 64 spp, so the noise of its
-    // mean is ≲ 0.5 %; 2 % catches a wrong lobe on one material.
-    let regions = [
-        ("gold sphere", 150, 182, 28, 24),
-        ("plastic box front", 78, 120, 40, 80),
-        ("back wall", 140, 40, 56, 50),
-        ("floor", 60, 232, 80, 14),
-        ("red wall", 10, 60, 20, 120),
-        ("green wall", 224, 60, 20, 120),
-    ];
-    for (name, x0, y0, w, h) in regions {
+    for (name, x0, y0, w, h) in REGIONS {
         let (a, b) = (
             mean_lum(&out.image, x0, y0, w, h),
             mean_lum(&reference, x0, y0, w, h),
         );
         eprintln!(
-            "{name:18} radcache {a:.5}  mitsuba {b:.5}  ratio {:.4}",
+            "{name:12} radcache {a:.5}  mitsuba {b:.5}  ratio {:.4}",
             a / b
         );
         assert!(
@@ -101,4 +95,32 @@ fn default_scene_matches_mitsuba_at_64_spp() {
             a / b
         );
     }
+}
+
+#[test]
+fn default_scene_matches_mitsuba_at_64_spp() {
+    // Mitsuba at 64 spp: relMSE 0.00462. We allow 10 % above it for the run-to-run
+    // fluctuation of the statistic (dominated by rare bright paths; measured
+    // spread over seeds 0..4 in the closing note of the foundation issue).
+    check_against_mitsuba(
+        "scenes/cbox_glossy/cbox.gltf",
+        "tests/data/reference/cbox_gltf_mitsuba_8192spp.exr",
+        0.00462 * 1.10,
+    );
+}
+
+/// The glossy variant: the floor is a glTF dielectric (Lambertian base + GGX
+/// α = 0.30 coat), the back wall a rough metal (α = 0.49), the box and the
+/// sphere at α = 0.09 and 0.36 — the glTF BRDF's interreflections, which the
+/// default scene's Lambertian walls do not exercise.
+#[test]
+fn glossy_variant_matches_mitsuba_at_64_spp() {
+    // Mitsuba at 64 spp against its 4096-spp reference (seeds 1, 2, 3; PROVENANCE.md):
+    // relMSE 0.00356 / 0.00287 / 0.00319; the bound is the largest. It already holds
+    // the reference's own noise (1/64 of Mitsuba's 64-spp variance).
+    check_against_mitsuba(
+        "tests/data/reference/cbox_variant/cbox_variant.gltf",
+        "tests/data/reference/cbox_variant/cbox_variant_mitsuba_4096spp.exr",
+        0.00356,
+    );
 }
