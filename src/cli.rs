@@ -197,6 +197,10 @@ pub struct RenderOptions {
     /// records are rotated into the query frame).
     #[arg(long, value_name = "DEG")]
     pub max_angle: Option<f32>,
+    /// Both caches: gather strata per record, M in θ × 3M in φ (default 16 × 48 = 768
+    /// rays; N ≈ πM keeps the strata square).
+    #[arg(long, value_name = "M", value_parser = clap::value_parser!(u32).range(1..=147))]
+    pub gather: Option<u32>,
     /// Irradiance-cache error metric.
     #[arg(long, value_enum, default_value_t = settings::CacheMetric::TabellionLamorlette)]
     pub cache_metric: settings::CacheMetric,

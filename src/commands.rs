@@ -113,6 +113,12 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
             max_angle_degrees: options
                 .max_angle
                 .unwrap_or(crate::settings::DEFAULT_CACHE_MAX_ANGLE_DEGREES),
+            gather_theta: options
+                .gather
+                .unwrap_or(crate::settings::DEFAULT_CACHE_GATHER_THETA),
+            gather_phi: options
+                .gather
+                .map_or(crate::settings::DEFAULT_CACHE_GATHER_PHI, |m| 3 * m),
             ..crate::settings::CacheSettings::default()
         },
         radiance: crate::settings::RadianceSettings {
@@ -123,6 +129,12 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
             max_angle_degrees: options
                 .max_angle
                 .unwrap_or(crate::settings::DEFAULT_RADIANCE_MAX_ANGLE_DEGREES),
+            gather_theta: options
+                .gather
+                .unwrap_or(crate::settings::DEFAULT_RADIANCE_GATHER_THETA),
+            gather_phi: options
+                .gather
+                .map_or(crate::settings::DEFAULT_RADIANCE_GATHER_PHI, |m| 3 * m),
             ..crate::settings::RadianceSettings::default()
         },
         ..RenderSettings::default()

@@ -217,6 +217,16 @@ fn bad_command_lines_fail_cleanly() {
         &out,
     );
     assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--gather", "0"]),
+        "--gather",
+        &out,
+    );
+    assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--gather", "148"]),
+        "--gather",
+        &out,
+    );
+    assert_fails(
         &radcache(&["render", &scene, "-o", o, "--camera", "3"]),
         "--camera 3",
         &out,
