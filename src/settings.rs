@@ -67,8 +67,15 @@ pub const DEFAULT_CACHE_OVERTURE_SPACINGS: [u32; 4] = [8, 4, 2, 1];
 pub const DEFAULT_RADIANCE_GATHER_THETA: u32 = DEFAULT_CACHE_GATHER_THETA;
 /// Gather strata in φ (N).
 pub const DEFAULT_RADIANCE_GATHER_PHI: u32 = DEFAULT_CACHE_GATHER_PHI;
-/// Relative L2 tolerance of a material's HSH projection (issue 4: 5 %).
-pub const DEFAULT_RADIANCE_TOLERANCE: f64 = 0.05;
+/// Relative L2 tolerance of an unbound glTF material's HSH projection in the
+/// radiance cache: 10 %, twice the BRDF library's default (issue 4: 5 %; library
+/// entries keep their own). The relative L2 error of f·cos weighs a weak
+/// dielectric coat's narrow peak far above the few per cent of the light it
+/// reflects: a glTF dielectric floor of roughness 0.55 is 8.7 % off at 10 bands,
+/// and caching it at 8 cut the glossier Cornell variant's error × time by 36 %
+/// (three seeds); the validate scenes are unchanged or up to 3 % better (README,
+/// "Radiance cache", also for a metal floor near the threshold).
+pub const DEFAULT_RADIANCE_TOLERANCE: f64 = 0.10;
 
 /// Radiance cache: light samples and BRDF continuations per camera-path
 /// vertex whose BRDF the cache does not serve (integrators/radiance_cache.rs,
