@@ -10,7 +10,7 @@ use std::path::Path;
 use glam::{Quat, Vec3};
 use radcache::brdf::hsh_table::HshBrdfTable;
 use radcache::brdf::{AnyBrdf, GgxConductor, ModifiedPhong};
-use radcache::cache::radiance::{rotate_into, rotate_into_first_order};
+use radcache::cache::radiance::{rotate_into, rotate_into_first_order, ShadingMode};
 use radcache::cache::radiance_gather::{
     gather_radiance, BoundaryTables, RadianceGather, RadianceGatherQuery, RadianceScratch,
 };
@@ -728,4 +728,75 @@ fn signed_remainder_continues_with_negative_throughput() {
         // tolerance (else the test could not see a stopped path).
         assert!((s0[ch] - s1[ch]).abs() > 0.1 * s0[ch].abs(), "channel {ch}");
     }
+}
+
+/// The glossier Cornell variant (`tests/data/reference/cbox_variant/`) at
+/// 64 × 64 against Mitsuba 3's 4096-spp render box-filtered down from 256²
+/// (a box-filtered 64² pixel is the mean of its 4 × 4 reference pixels): at
+/// the default band tolerance (10 %) its glTF dielectric floor (roughness 0.55,
+/// 8.7 % off at 10 bands) is table-shaded rather than split, and the cache at
+/// its defaults still beats the path tracer at 256 spp (issue 6's target), with
+/// the mean and the floor's mean within 1 % / 2 % of Mitsuba's (a cached coat
+/// that lost or gained its reflection shows there). Measured (this machine):
+/// cache 64 spp relMSE 1.4e-4, path tracer 256 spp 4.3e-4 (both with the
+/// reference's own noise); floor strip 0.6 % above Mitsuba.
+#[test]
+fn glossy_variant_table_floor_matches_mitsuba() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/reference/cbox_variant");
+    let scene = radcache::scene::load(
+        &dir.join("cbox_variant.gltf"),
+        &SceneOptions::default(),
+        None,
+    )
+    .unwrap();
+    let reference = radcache::image_io::read_exr(&dir.join("cbox_variant_mitsuba_4096spp.exr"))
+        .unwrap()
+        .downsample(4);
+    let width = 64;
+    let camera = scene.camera(None, width, width).unwrap();
+    let pt = render_with(
+        &scene,
+        &camera,
+        &settings(width, 256, IntegratorKind::Path),
+        false,
+    );
+    let pt_err = compare(&pt.image, &reference).unwrap().relmse;
+    let s = settings(width, 64, IntegratorKind::RadianceCache);
+    let (rc, report) = render_with_report(&scene, &camera, &s, false);
+    let report = report.and_then(|r| r.into_radiance()).unwrap();
+    let floor = report
+        .materials
+        .iter()
+        .find(|(name, _)| name == "floor_glossy")
+        .expect("floor material");
+    assert_eq!(
+        floor.1.mode,
+        ShadingMode::Table,
+        "the floor is cached at the default tolerance: {:?}",
+        floor.1
+    );
+    let m = compare(&rc.image, &reference).unwrap();
+    eprintln!(
+        "cache relMSE {:.3e} (path 256 spp {pt_err:.3e}), lum ratio {:.4}, floor {} bands",
+        m.relmse, m.lum_ratio, floor.1.bands
+    );
+    assert!(
+        m.relmse <= pt_err,
+        "cache {:.3e} > path tracer at 256 spp {pt_err:.3e}",
+        m.relmse
+    );
+    assert!(
+        (m.lum_ratio - 1.0).abs() < 0.01,
+        "mean luminance off by {}",
+        m.lum_ratio - 1.0
+    );
+    // The floor strip nearest the camera (256² crop (60, 232, 80, 14) of
+    // tests/reference_mitsuba.rs, here rows 58–61, columns 15–34): 80 pixels ×
+    // 64 spp, noise of its mean ≲ 1 %.
+    let (a, b) = (
+        rc.image.crop(15, 58, 20, 4).mean_luminance(),
+        reference.crop(15, 58, 20, 4).mean_luminance(),
+    );
+    eprintln!("floor strip: cache {a:.5}, Mitsuba {b:.5}");
+    assert!((a / b - 1.0).abs() < 0.02, "floor mean ratio {}", a / b);
 }
