@@ -96,6 +96,8 @@ pub struct Prepared {
 /// Load the scene (and environment) and resolve the settings the options name.
 pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, Error> {
     // Cheap option checks first (resolution, spp, depth, threads).
+    // `--gather M`: M strata in θ, 3M in φ; else the cache's default.
+    let strata = |default: u32, per_m: u32| options.gather.map_or(default, |m| per_m * m);
     let provisional = RenderSettings {
         width: options.width,
         height: options.height.unwrap_or(options.width),
@@ -113,12 +115,8 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
             max_angle_degrees: options
                 .max_angle
                 .unwrap_or(crate::settings::DEFAULT_CACHE_MAX_ANGLE_DEGREES),
-            gather_theta: options
-                .gather
-                .unwrap_or(crate::settings::DEFAULT_CACHE_GATHER_THETA),
-            gather_phi: options
-                .gather
-                .map_or(crate::settings::DEFAULT_CACHE_GATHER_PHI, |m| 3 * m),
+            gather_theta: strata(crate::settings::DEFAULT_CACHE_GATHER_THETA, 1),
+            gather_phi: strata(crate::settings::DEFAULT_CACHE_GATHER_PHI, 3),
             ..crate::settings::CacheSettings::default()
         },
         radiance: crate::settings::RadianceSettings {
@@ -129,12 +127,8 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
             max_angle_degrees: options
                 .max_angle
                 .unwrap_or(crate::settings::DEFAULT_RADIANCE_MAX_ANGLE_DEGREES),
-            gather_theta: options
-                .gather
-                .unwrap_or(crate::settings::DEFAULT_RADIANCE_GATHER_THETA),
-            gather_phi: options
-                .gather
-                .map_or(crate::settings::DEFAULT_RADIANCE_GATHER_PHI, |m| 3 * m),
+            gather_theta: strata(crate::settings::DEFAULT_RADIANCE_GATHER_THETA, 1),
+            gather_phi: strata(crate::settings::DEFAULT_RADIANCE_GATHER_PHI, 3),
             ..crate::settings::RadianceSettings::default()
         },
         ..RenderSettings::default()
