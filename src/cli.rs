@@ -211,6 +211,12 @@ pub struct RenderOptions {
     /// Radiance cache: relative L2 projection error a material's band count must meet.
     #[arg(long, default_value_t = settings::DEFAULT_RADIANCE_TOLERANCE)]
     pub tolerance: f64,
+    /// Radiance cache: the band pilot — measure, for materials beyond --tolerance,
+    /// whether n-band records would err less than path tracing them (on), or
+    /// decide by --tolerance alone (off).
+    #[arg(long, value_name = "on|off", default_value = "on", value_parser = parse_on_off,
+          action = clap::ArgAction::Set)]
+    pub pilot: bool,
     /// Radiance cache: how records are rotated into a tilted query frame.
     #[arg(long, value_enum, default_value_t = settings::RotationMode::Exact)]
     pub rotation: settings::RotationMode,
@@ -282,4 +288,13 @@ pub struct BenchArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `on` / `off` switches.
+fn parse_on_off(s: &str) -> Result<bool, String> {
+    match s {
+        "on" => Ok(true),
+        "off" => Ok(false),
+        _ => Err(format!("expected `on` or `off`, got `{s}`")),
+    }
 }

@@ -124,6 +124,7 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
             tolerance: options.tolerance,
             rotation: options.rotation,
             vertex_samples: options.vertex_samples,
+            pilot: options.pilot,
             max_angle_degrees: options
                 .max_angle
                 .unwrap_or(crate::settings::DEFAULT_RADIANCE_MAX_ANGLE_DEGREES),

@@ -126,6 +126,9 @@ pub struct RadianceSettings {
     /// α_max of the interpolation metric (the irradiance cache's is
     /// `CacheSettings::max_angle_degrees`).
     pub max_angle_degrees: f32,
+    /// Let the band pilot (`cache::pilot`) cache materials the tolerance
+    /// rejects where the scene shows it errs less than path tracing them.
+    pub pilot: bool,
 }
 
 impl Default for RadianceSettings {
@@ -139,6 +142,7 @@ impl Default for RadianceSettings {
             rotation: RotationMode::Exact,
             vertex_samples: DEFAULT_RADIANCE_VERTEX_SAMPLES,
             max_angle_degrees: DEFAULT_RADIANCE_MAX_ANGLE_DEGREES,
+            pilot: true,
         }
     }
 }

@@ -227,6 +227,11 @@ fn bad_command_lines_fail_cleanly() {
         &out,
     );
     assert_fails(
+        &radcache(&["render", &scene, "-o", o, "--pilot", "yes"]),
+        "expected `on` or `off`",
+        &out,
+    );
+    assert_fails(
         &radcache(&["render", &scene, "-o", o, "--camera", "3"]),
         "--camera 3",
         &out,

@@ -800,3 +800,108 @@ fn glossy_variant_table_floor_matches_mitsuba() {
     eprintln!("floor strip: cache {a:.5}, Mitsuba {b:.5}");
     assert!((a / b - 1.0).abs() < 0.02, "floor mean ratio {}", a / b);
 }
+
+/// The band pilot's decisions (`cache::pilot`) at 256², 64 spp, defaults, on
+/// two scenes whose end-to-end outcome was measured with `radcache render …
+/// --pilot on|off` + `radcache compare` (README, known issues): the rough-metal
+/// room, where caching its floor at 10 bands halves the error × time
+/// (relMSE 1.12e-3 in 22.3 s → 5.7e-4 in 19.4 s), must cache the floor; the
+/// glossy floor reflecting sharp coloured walls, where caching its α = 0.25
+/// metal floor at 9 bands raised relMSE from 2.7e-4 to 1.0e-3 (record noise
+/// in the final image), must keep it split. Either decision flips if the
+/// estimator's noise-free products, its record-noise term or the 1/(spp·k)
+/// scale of the path-traced variance is broken (as they were in the
+/// pilot's first versions, which cached or rejected both).
+#[test]
+fn pilot_caches_where_it_measured_a_gain() {
+    use radcache::cache::pilot::{run_pilot, PilotContext};
+    use radcache::integrators::radiance_cache::material_shading;
+    let decide = |path: &Path, name: &str| {
+        let scene = radcache::scene::load(path, &SceneOptions::default(), None).unwrap();
+        let camera = scene.camera(None, 256, 256).unwrap();
+        let s = settings(256, 64, IntegratorKind::RadianceCache);
+        let rc = &s.radiance;
+        let shaded = material_shading(&scene, rc.tolerance, rc.bands);
+        let candidates: Vec<bool> = shaded.iter().map(|(_, r)| r.is_some()).collect();
+        let materials: Vec<_> = shaded.into_iter().map(|(m, _)| m).collect();
+        let ctx = PilotContext {
+            scene: &scene,
+            camera: &camera,
+            settings: &s,
+            params: PathParams {
+                max_depth: s.max_depth,
+                rr_depth: s.rr_depth,
+            },
+            strata: (rc.gather_theta as usize, rc.gather_phi as usize),
+            vertex_samples: rc.vertex_samples,
+        };
+        let estimates = run_pilot(&ctx, &materials, &candidates, &mut Counters::default());
+        let index = scene.materials.iter().position(|m| m.name == name).unwrap();
+        let e = estimates[index].clone().expect("the floor is measured");
+        eprintln!("{}: {name} {e:?}", path.display());
+        e.bands
+    };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let metal = root.join("tests/data/reference/cbox_variant/cbox_metal.gltf");
+    assert!(
+        decide(&metal, "floor_glossy").is_some(),
+        "metal room floor not cached"
+    );
+    let floor = root.join("scenes/glossy_floor/glossy_floor.gltf");
+    assert_eq!(
+        decide(&floor, "floor_glossy_metal"),
+        None,
+        "glossy_floor floor cached"
+    );
+}
+
+/// End to end on the rough-metal room at 128² against its Mitsuba reference
+/// (1024 spp at 256², averaged 2 × 2: its own noise ≈ 1e-4 here): with the
+/// pilot the cache's relMSE is below 0.8 × the tolerance-only choice's
+/// (measured at 256²: 5.7e-4 vs 1.12e-3), the mean luminance stays within
+/// 1 % of Mitsuba's, and the image is the same for 1 and 2 threads.
+#[test]
+fn pilot_lowers_the_error_on_the_metal_room() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/reference/cbox_variant");
+    let scene = radcache::scene::load(&dir.join("cbox_metal.gltf"), &SceneOptions::default(), None)
+        .unwrap();
+    let reference = radcache::image_io::read_exr(&dir.join("cbox_metal_mitsuba_1024spp.exr"))
+        .unwrap()
+        .downsample(2);
+    let width = 128;
+    let camera = scene.camera(None, width, width).unwrap();
+    let mut errors = Vec::new();
+    for pilot in [false, true] {
+        let mut s = settings(width, 64, IntegratorKind::RadianceCache);
+        s.radiance.pilot = pilot;
+        let (rc, report) = render_with_report(&scene, &camera, &s, false);
+        let report = report.and_then(|r| r.into_radiance()).unwrap();
+        let cached: Vec<_> = report
+            .materials
+            .iter()
+            .filter(|(_, m)| m.pilot.as_ref().is_some_and(|p| p.bands.is_some()))
+            .map(|(n, m)| (n.clone(), m.bands))
+            .collect();
+        let m = compare(&rc.image, &reference).unwrap();
+        eprintln!(
+            "pilot {pilot}: relMSE {:.3e}, lum ratio {:.4}, cached by the pilot {cached:?}",
+            m.relmse, m.lum_ratio
+        );
+        assert!(
+            (m.lum_ratio - 1.0).abs() < 0.01,
+            "pilot {pilot}: mean luminance off by {}",
+            m.lum_ratio - 1.0
+        );
+        assert_eq!(pilot, !cached.is_empty(), "pilot {pilot}: {cached:?}");
+        if pilot {
+            s.threads = Some(1);
+            let one = render_with(&scene, &camera, &s, false);
+            assert_eq!(one.image.pixels, rc.image.pixels, "1 vs default threads");
+        }
+        errors.push(m.relmse);
+    }
+    assert!(
+        errors[1] < 0.8 * errors[0],
+        "the pilot did not lower the error: {errors:?}"
+    );
+}

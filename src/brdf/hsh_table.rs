@@ -312,6 +312,30 @@ fn project_at(
     (c, norm2)
 }
 
+/// f_i(wo) of a BRDF at single outgoing directions, all 10 bands, on the
+/// default incident quadrature (the radiance cache's band pilot,
+/// `cache::pilot`).
+pub struct PointProjector {
+    rule: Rule,
+}
+
+impl Default for PointProjector {
+    fn default() -> PointProjector {
+        PointProjector {
+            rule: Rule::new(QUADRATURE_DEFAULT),
+        }
+    }
+}
+
+impl PointProjector {
+    /// The 100 coefficients of f·cos at `wo` per channel. `even`: `wo` lies in
+    /// the xz-plane (φo = 0) and the BRDF is isotropic and mirror-symmetric
+    /// ([`is_isotropic`], [`is_mirror_symmetric`]), so half the nodes do.
+    pub fn project(&self, brdf: &AnyBrdf, wo: Vec3, even: bool) -> [[f64; MAX_COEFFICIENTS]; 3] {
+        project_at(brdf, wo, &self.rule, even, MAX_BANDS).0
+    }
+}
+
 /// Whether f is invariant under rotating wo and wi together about z (checked
 /// at fixed pseudo-random direction pairs to 1e-4 relative).
 pub fn is_isotropic(brdf: &AnyBrdf) -> bool {

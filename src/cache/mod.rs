@@ -21,6 +21,7 @@
 //! | `index.rs` | BVH over validity spheres, lock-free reads |
 //! | `overture.rs` | filling passes, radius clamps, deterministic merge, neighbour clamping |
 //! | `debug.rs` | record-placement view |
+//! | `pilot.rs` | the radiance cache's band pilot: caches materials beyond the BRDF tolerance where the scene shows n-band records err less than path tracing |
 //! | `envelope.rs` | lower envelope c(θo) = min f_r: the radiance cache's split of BRDFs without an analytic Lambertian part |
 //!
 //! # What is cached, and why this split is exact
@@ -70,6 +71,7 @@ pub mod envelope;
 pub mod gather;
 pub mod index;
 pub mod overture;
+pub mod pilot;
 pub mod radiance;
 pub mod radiance_gather;
 pub mod record;

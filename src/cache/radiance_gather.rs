@@ -452,6 +452,23 @@ pub struct RadianceScratch {
     distance: Vec<f32>,
 }
 
+impl RadianceScratch {
+    /// The last gather's radiance per cell (`j · N + k`).
+    pub fn radiance(&self) -> &[Rgb] {
+        &self.radiance
+    }
+}
+
+/// Local direction of cell (j, k) of the M × N cosine-stratified grid
+/// (module doc) at jitter `u`: sin²θ = (j + u.x)/M, φ = 2π(k + u.y)/N.
+#[inline]
+pub fn stratum_direction((j, k): (usize, usize), (m, n): (usize, usize), u: Vec2) -> Vec3 {
+    let sin2 = (j as f32 + u.x) / m as f32;
+    let (sin_t, cos_t) = (sin2.sqrt(), (1.0 - sin2).max(0.0).sqrt());
+    let phi = std::f32::consts::TAU * (k as f32 + u.y) / n as f32;
+    Vec3::new(sin_t * phi.cos(), sin_t * phi.sin(), cos_t)
+}
+
 /// Trace the M × N gather rays (with full path continuation) and project.
 pub fn gather_radiance<const N2: usize>(
     scene: &Scene,
@@ -473,10 +490,8 @@ pub fn gather_radiance<const N2: usize>(
             let index = (j * n + k) as u32;
             let mut sampler = Sampler::new(q.seed, DOMAIN_GATHER, q.key, index);
             let u = sampler.next_2d();
-            let sin2 = (j as f32 + u.x) / m as f32;
-            let (sin_t, cos_t) = (sin2.sqrt(), (1.0 - sin2).max(0.0).sqrt());
-            let phi = std::f32::consts::TAU * (k as f32 + u.y) / n as f32;
-            let local = Vec3::new(sin_t * phi.cos(), sin_t * phi.sin(), cos_t);
+            let local = stratum_direction((j, k), (m, n), u);
+            let sin_t = ((j as f32 + u.x) / m as f32).sqrt();
             let dir = q.frame.from_local(local).normalize();
             let ray = spawn_ray(q.p, q.ng, dir);
             let state = PathState {

@@ -41,9 +41,10 @@ use super::path::{
     continue_path, direct_light, trace_camera, trace_path, BrdfStrategy, PathParams, Split, Vertex,
 };
 use super::Integrator;
-use crate::brdf::hsh_table::{band_report, HshBrdfTable};
+use crate::brdf::hsh_table::{band_report, BandReport, HshBrdfTable};
 use crate::cache::envelope::LambertianEnvelope;
 use crate::cache::lambertian_part;
+use crate::cache::pilot::{run_pilot, PilotContext, PilotEstimate};
 use crate::cache::radiance::{
     fill_radiance, irradiance, shade_clamped, FillContext, MaterialShading, RadianceCache,
     RadianceFillReport, RadianceLookupCounters, ShadingMode,
@@ -204,7 +205,7 @@ pub fn material_shading(
     scene: &Scene,
     tolerance: f64,
     forced_bands: Option<usize>,
-) -> Vec<MaterialShading> {
+) -> Vec<(MaterialShading, Option<BandReport>)> {
     use rayon::prelude::*;
     // Untextured, unbound materials with equal BRDFs share one bake (and its
     // table); the distinct ones are projected in parallel (a scene with many
@@ -224,7 +225,7 @@ pub fn material_shading(
         })
         .collect();
     let distinct: Vec<usize> = (0..brdfs.len()).filter(|&i| first[i] == i).collect();
-    let shaded: Vec<MaterialShading> = distinct
+    let shaded: Vec<(MaterialShading, Option<BandReport>)> = distinct
         .par_iter()
         .map(|&i| shade_material(&scene.materials[i], &brdfs[i], tolerance, forced_bands))
         .collect();
@@ -239,18 +240,20 @@ pub fn material_shading(
         .collect()
 }
 
-/// [`material_shading`] of one material whose BRDF (at uv 0) is `brdf`.
+/// [`material_shading`] of one material whose BRDF (at uv 0) is `brdf`, and
+/// its band report when the tolerance rejects it (a candidate of the band
+/// pilot, [`crate::cache::pilot`]).
 fn shade_material(
     m: &Material,
     brdf: &crate::brdf::AnyBrdf,
     tolerance: f64,
     forced_bands: Option<usize>,
-) -> MaterialShading {
+) -> (MaterialShading, Option<BandReport>) {
     let max = crate::hsh::MAX_BANDS;
     let textured = is_textured(m);
     if !textured && is_black(brdf) {
         // f_r = 0 (e.g. an emitter's black base): nothing to cache.
-        return MaterialShading::default();
+        return (MaterialShading::default(), None);
     }
     let has_lambertian = [glam::Vec3::Z, glam::Vec3::new(0.866, 0.0, 0.5)]
         .iter()
@@ -275,12 +278,12 @@ fn shade_material(
         }
     };
     if textured {
-        return split_or_path(f64::NAN);
+        return (split_or_path(f64::NAN), None);
     }
     // A BRDF-library binding brings its baked table (band choice made by
     // the library at the entry's tolerance) or none (not cacheable).
     if m.bound_brdf.is_some() && forced_bands.is_none() {
-        return match &m.bound_table {
+        let shading = match &m.bound_table {
             Some(t) => MaterialShading {
                 mode: ShadingMode::Table,
                 table: Some(t.clone()),
@@ -290,21 +293,29 @@ fn shade_material(
             },
             None => split_or_path(f64::NAN),
         };
+        return (shading, None);
     }
     // Band choice from the coarse report, then one bake at that count.
     let report = band_report(brdf, tolerance);
     match forced_bands.or(report.chosen) {
-        Some(n) => {
-            let n = n.clamp(2, max);
-            MaterialShading {
-                mode: ShadingMode::Table,
-                table: Some(Arc::new(HshBrdfTable::bake_reported(brdf, n, &report))),
-                bands: n,
-                error: report.error(n),
-                envelope: None,
-            }
-        }
-        None => split_or_path(report.error(max)),
+        Some(n) => (table_shading(brdf, n, &report), None),
+        None => (split_or_path(report.error(max)), Some(report)),
+    }
+}
+
+/// Table shading of `brdf` at `bands` (clamped to 2..=10) from its report.
+fn table_shading(
+    brdf: &crate::brdf::AnyBrdf,
+    bands: usize,
+    report: &BandReport,
+) -> MaterialShading {
+    let n = bands.clamp(2, crate::hsh::MAX_BANDS);
+    MaterialShading {
+        mode: ShadingMode::Table,
+        table: Some(Arc::new(HshBrdfTable::bake_reported(brdf, n, report))),
+        bands: n,
+        error: report.error(n),
+        envelope: None,
     }
 }
 
@@ -318,6 +329,7 @@ pub struct RadianceCacheReport {
     pub hits: u64,
     pub negative_clamps: u64,
     pub bake_seconds: f64,
+    pub pilot_seconds: f64,
     pub overture_seconds: f64,
     pub final_seconds: f64,
 }
@@ -333,6 +345,9 @@ pub struct MaterialShadingSummary {
     /// (absent: no envelope; an analytic part or none).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub envelope_albedo_fraction: Option<f32>,
+    /// The band pilot's measurement (candidates with pilot sites only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pilot: Option<PilotEstimate>,
 }
 
 impl RadianceCacheReport {
@@ -368,6 +383,7 @@ impl RadianceCacheReport {
             "seconds_per_pass": self.fill.pass_seconds,
             "seconds_merge": self.fill.merge_seconds,
             "seconds_bake": self.bake_seconds,
+            "seconds_pilot": self.pilot_seconds,
             "seconds_overture": self.overture_seconds,
             "seconds_final_pass": self.final_seconds,
             "neighbour_clamped": self.fill.neighbour_clamped,
@@ -398,11 +414,55 @@ pub fn render_radiance_cache(
     };
     let rc = &settings.radiance;
     let start = Instant::now();
-    let materials = material_shading(scene, rc.tolerance, rc.bands);
-    // Gather tables for the largest band count any material's records use.
-    let max_bands = materials.iter().map(|m| m.bands).max().unwrap_or(2).max(2);
-    let tables = BoundaryTables::hsh(rc.gather_theta as usize, rc.gather_phi as usize, max_bands);
+    let shaded = material_shading(scene, rc.tolerance, rc.bands);
     let bake_seconds = start.elapsed().as_secs_f64();
+    // The band pilot: materials the tolerance rejects, cached where the
+    // scene shows records err less than path tracing them.
+    let start = Instant::now();
+    let (gather_theta, gather_phi) = (rc.gather_theta as usize, rc.gather_phi as usize);
+    let candidates: Vec<bool> = shaded
+        .iter()
+        .map(|(_, r)| rc.pilot && r.is_some())
+        .collect();
+    let mut pilot_counters = Counters::default();
+    let mut materials: Vec<MaterialShading> = shaded.iter().map(|(m, _)| m.clone()).collect();
+    let pilot = if candidates.iter().any(|&c| c) {
+        let ctx = PilotContext {
+            scene,
+            camera,
+            settings,
+            params,
+            strata: (gather_theta, gather_phi),
+            vertex_samples: rc.vertex_samples,
+        };
+        let estimates = run_pilot(&ctx, &materials, &candidates, &mut pilot_counters);
+        let brdf = |i: usize| scene.materials[i].brdf_at(&scene.textures, glam::Vec2::ZERO);
+        let chosen: Vec<(usize, usize)> = estimates
+            .iter()
+            .enumerate()
+            .filter_map(|(i, e)| Some((i, e.as_ref()?.bands?)))
+            .collect();
+        use rayon::prelude::*;
+        let tables: Vec<MaterialShading> = chosen
+            .par_iter()
+            .map(|&(i, n)| {
+                let report = shaded[i].1.as_ref().expect("candidates have reports");
+                table_shading(&brdf(i), n, report)
+            })
+            .collect();
+        for (&(i, _), t) in chosen.iter().zip(tables) {
+            materials[i] = t;
+        }
+        estimates
+    } else {
+        vec![None; materials.len()]
+    };
+    let pilot_seconds = start.elapsed().as_secs_f64();
+    // Gather tables for the largest band count any material's records use.
+    let start = Instant::now();
+    let max_bands = materials.iter().map(|m| m.bands).max().unwrap_or(2).max(2);
+    let tables = BoundaryTables::hsh(gather_theta, gather_phi, max_bands);
+    let bake_seconds = bake_seconds + start.elapsed().as_secs_f64();
     let start = Instant::now();
     let ctx = FillContext {
         scene,
@@ -431,17 +491,19 @@ pub fn render_radiance_cache(
     };
     let mut out = render(scene, camera, settings, &integrator, show_progress);
     let final_seconds = out.seconds;
-    out.seconds += bake_seconds + overture_seconds;
+    out.seconds += bake_seconds + pilot_seconds + overture_seconds;
     let mut overture = fill.counters;
     overture.samples = 0;
     overture.camera_rays = 0;
     out.counters.merge(&overture);
+    out.counters.merge(&pilot_counters);
     let report = RadianceCacheReport {
         materials: scene
             .materials
             .iter()
             .zip(&materials)
-            .map(|(m, s)| {
+            .zip(pilot)
+            .map(|((m, s), pilot)| {
                 (
                     m.name.clone(),
                     MaterialShadingSummary {
@@ -449,6 +511,7 @@ pub fn render_radiance_cache(
                         bands: s.bands,
                         projection_error: s.error,
                         envelope_albedo_fraction: s.envelope.as_ref().map(|e| e.albedo_fraction),
+                        pilot,
                     },
                 )
             })
@@ -458,6 +521,7 @@ pub fn render_radiance_cache(
         hits: counters.hits.load(Ordering::Relaxed),
         negative_clamps: counters.negative_clamps.load(Ordering::Relaxed),
         bake_seconds,
+        pilot_seconds,
         overture_seconds,
         final_seconds,
         cache,

@@ -1,0 +1,416 @@
+//! The radiance cache's band pilot: for each material the BRDF tolerance
+//! rejects (its f·cos is more than `--tolerance` off at 10 bands), measure
+//! on the scene whether shading it from n-band records would err less than
+//! path tracing what the cache leaves of it, and cache it if so.
+//!
+//! # Why a pilot
+//! The band criterion bounds the shading error for the worst incident
+//! field: with an orthonormal basis the error of an n-band shading is
+//! `⟨L − P_n L, f − P_n f⟩ ≤ ‖L − P_n L‖ ‖f − P_n f‖` (Cauchy–Schwarz), and
+//! the tolerance bounds only the second factor. A glossy floor reflecting
+//! sharp coloured walls and one reflecting blurred metal walls have the same
+//! second factor and very different errors; path tracing the material
+//! instead costs variance that depends on the scene too. Neither is known
+//! from the BRDF alone; both are read off a few record gathers.
+//!
+//! # Estimates at a pilot site
+//! Sites are camera hits on candidate materials at the pixel centres of a
+//! 16-pixel grid (materials on fewer than [`MIN_PILOT_SITES`] of its points
+//! are not measured). Each site traces two independent record gathers A and
+//! B (K = M·N cosine-stratified rays with full path continuation: indirect
+//! radiance L_k, each cell of projected solid angle π/K; coefficients λ and
+//! translational gradients as the overture's records get them), in a frame
+//! whose x axis is wo's tangent direction (φo = 0: an isotropic BRDF is
+//! projected on half the nodes). With f_i(wo) = ∫ f cos H_i dω projected at
+//! wo ([`PointProjector`]), per channel and band count n:
+//! - truncation: `d_n = (π/K) Σ_k L_k f(ω_k, wo) − Σ_{i<n²} λ_i f_i(wo)`,
+//!   the Monte Carlo value of ∫ L f cos dω minus the n-band shading of the
+//!   same samples; `b_n² = d_n,A · d_n,B` estimates its square without the
+//!   gathers' noise (E[d_A d_B] = E[d_A] E[d_B] for independent gathers);
+//! - record noise at a typical lookup: `S_n(δ) = Σ_i (λ_i + δ·∇λ_i) f_i(wo)`
+//!   at δ = ±r t, ±r b, r half the radius the overture would give an n-band
+//!   record here (½ the nearest hit, gradient-limited, over the glossy
+//!   scale); `var S_n ≈ mean_δ (S_n,A(δ) − S_n,B(δ))² / 2`;
+//! - the per-continuation variance of what the cache would replace
+//!   (w = f − c, c the Lambertian part a split caches, p the pdf of the
+//!   strategy that samples it): `V = ∫ (L w cos)² / p dω − (∫ L w cos dω)²`.
+//!   Its second moment has two parts: the incident field's own, from the
+//!   products of the two gathers' samples in each cell (noise-free),
+//!   `(π/K) Σ_k g_k,A g_k,B` with g_k = L_k w_k √(cos θ_k / p_k); and the
+//!   continuation's noise σ_k² ≈ ½ (L_k,A − L_k,B)², counted only in cells
+//!   whose first hit is not a Table material (there the final pass's
+//!   continuation traces a path; at a Table material it reads a record).
+//!
+//! # Decision
+//! Per material, summed over its sites: cached at the band count n ≥ 2 that
+//! minimises `Σ b_n² + Σ var S_n` when that is below `Σ V / (spp · k)` — the
+//! per-pixel variance of the k split continuations of spp pixel samples it
+//! replaces (interpolation error beyond the record noise and the time saved
+//! are left out; the first favours path tracing, the second caching). As
+//! spp grows the comparison moves towards path tracing, so the cache still
+//! converges to the path tracer as its quality rises. Deterministic: sites
+//! are reduced in pixel order, each from its own sampler streams.
+//!
+//! # Measured (`radcache render … --integrator radiance-cache --pilot on|off`)
+//! See the README's known issues: the rough-metal room and the bevy box
+//! gain, the shipped glossy scenes keep their choice and pay the pilot's
+//! gathers (0.3–0.6 s).
+
+use glam::Vec2;
+use rayon::prelude::*;
+
+use super::gather::DOMAIN_GATHER;
+use super::overture::pixel_footprint;
+use super::radiance::{glossy_radius_scale, MaterialShading, ShadingMode};
+use super::radiance_gather::{
+    gather_radiance, stratum_direction, BoundaryTables, RadianceGatherQuery, RadianceScratch,
+};
+use crate::brdf::hsh_table::{is_isotropic, is_mirror_symmetric, PointProjector};
+use crate::brdf::AnyBrdf;
+use crate::camera::PerspectiveCamera;
+use crate::color::Rgb;
+use crate::geometry::spawn_ray;
+use crate::hsh::{MAX_BANDS, MAX_COEFFICIENTS};
+use crate::integrators::path::{shading_frame, PathParams};
+use crate::math::sampler::hash2;
+use crate::math::{Frame, Sampler};
+use crate::scene::Scene;
+use crate::settings::RenderSettings;
+use crate::stats::Counters;
+
+/// Sampler domain of the pilot's gathers.
+pub const DOMAIN_PILOT: u32 = 0x7069_6c6f;
+/// Pixel spacing of the pilot sites (the overture's first pass).
+pub const PILOT_SPACING: usize = 16;
+/// Pilot pixels a material must cover to be measured: the decision compares
+/// sums of per-site estimates whose relative error falls like 1/√sites, and
+/// a material on fewer than 8 of the 16-pixel grid's points (3 % of the
+/// image) is both too small to measure and to matter.
+pub const MIN_PILOT_SITES: usize = 8;
+
+/// What the pilot measured for one material (sums over its sites).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct PilotEstimate {
+    pub sites: u32,
+    /// Σ b_n² + Σ var S_n for n = 1..=10 (module doc).
+    pub cached_error: [f64; MAX_BANDS],
+    /// Σ V / (spp · k): the path-traced error the cache would replace.
+    pub path_error: f64,
+    /// The chosen band count (None: stays path traced or split).
+    pub bands: Option<usize>,
+}
+
+/// Inputs of [`run_pilot`].
+pub struct PilotContext<'a> {
+    pub scene: &'a Scene,
+    pub camera: &'a PerspectiveCamera,
+    pub settings: &'a RenderSettings,
+    pub params: PathParams,
+    /// The render's gather grid, M θ × N φ strata.
+    pub strata: (usize, usize),
+    /// Continuations per camera vertex the cache does not serve.
+    pub vertex_samples: u32,
+}
+
+/// Per-site sums (module doc), before the per-material reduction.
+struct SiteEstimate {
+    material: u32,
+    cached_error: [f64; MAX_BANDS],
+    variance: f64,
+}
+
+/// Measure every candidate (`candidates[i]`: material i may be cached by the
+/// pilot) and return the estimates of those with at least one site;
+/// `counters` receives the pilot's rays.
+pub fn run_pilot(
+    ctx: &PilotContext,
+    materials: &[MaterialShading],
+    candidates: &[bool],
+    counters: &mut Counters,
+) -> Vec<Option<PilotEstimate>> {
+    let mut out = vec![None; materials.len()];
+    if !candidates.iter().any(|&c| c) {
+        return out;
+    }
+    let s = &ctx.settings;
+    let brdfs: Vec<AnyBrdf> = ctx
+        .scene
+        .materials
+        .iter()
+        .map(|m| m.brdf_at(&ctx.scene.textures, Vec2::ZERO))
+        .collect();
+    let even: Vec<bool> = brdfs
+        .iter()
+        .zip(candidates)
+        .map(|(b, &c)| c && is_isotropic(b) && is_mirror_symmetric(b))
+        .collect();
+    let projector = PointProjector::default();
+    let offset = PILOT_SPACING / 2;
+    let pixels: Vec<(usize, usize)> = (offset..s.height)
+        .step_by(PILOT_SPACING)
+        .flat_map(|y| {
+            (offset..s.width)
+                .step_by(PILOT_SPACING)
+                .map(move |x| (x, y))
+        })
+        .collect();
+    // Only materials seen at MIN_PILOT_SITES pilot pixels are measured.
+    let mut seen = vec![0usize; materials.len()];
+    for &(x, y) in &pixels {
+        counters.rays += 1;
+        let ray = ctx
+            .camera
+            .generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+        if let Some(hit) = ctx.scene.intersect(&ray) {
+            seen[hit.material as usize] += 1;
+        }
+    }
+    let candidates: Vec<bool> = candidates
+        .iter()
+        .zip(&seen)
+        .map(|(&c, &n)| c && n >= MIN_PILOT_SITES)
+        .collect();
+    if !candidates.iter().any(|&c| c) {
+        return out;
+    }
+    let candidates = &candidates[..];
+    let tables = BoundaryTables::hsh(ctx.strata.0, ctx.strata.1, MAX_BANDS);
+    let sites: Vec<(Option<SiteEstimate>, Counters)> = pixels
+        .par_iter()
+        .map(|&(x, y)| {
+            let mut c = Counters::default();
+            let site = measure_site(
+                ctx,
+                &tables,
+                (x, y),
+                (materials, candidates),
+                (&brdfs, &even),
+                &projector,
+                &mut c,
+            );
+            (site, c)
+        })
+        .collect();
+    let scale = 1.0 / (f64::from(s.spp.max(1)) * f64::from(ctx.vertex_samples.max(1)));
+    for (site, c) in sites {
+        counters.merge(&c);
+        let Some(site) = site else { continue };
+        let e = out[site.material as usize].get_or_insert_with(PilotEstimate::default);
+        e.sites += 1;
+        for (a, b) in e.cached_error.iter_mut().zip(&site.cached_error) {
+            *a += b;
+        }
+        e.path_error += site.variance * scale;
+    }
+    for e in out.iter_mut().flatten() {
+        // b² sums may come out negative (noise); the error is ≥ 0.
+        let best = (2..=MAX_BANDS)
+            .min_by(|&a, &b| {
+                e.cached_error[a - 1]
+                    .max(0.0)
+                    .total_cmp(&e.cached_error[b - 1].max(0.0))
+            })
+            .expect("band range is not empty");
+        e.bands = (e.cached_error[best - 1].max(0.0) < e.path_error).then_some(best);
+    }
+    out
+}
+
+/// The estimates at the camera hit of pixel (x, y), if it is a candidate's.
+fn measure_site(
+    ctx: &PilotContext,
+    tables: &BoundaryTables,
+    (x, y): (usize, usize),
+    (materials, candidates): (&[MaterialShading], &[bool]),
+    (brdfs, even): (&[AnyBrdf], &[bool]),
+    projector: &PointProjector,
+    counters: &mut Counters,
+) -> Option<SiteEstimate> {
+    let scene = ctx.scene;
+    let ray = ctx
+        .camera
+        .generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+    counters.rays += 1;
+    let hit = scene.intersect(&ray)?;
+    let index = hit.material as usize;
+    if !candidates[index] {
+        return None;
+    }
+    let (shading, ng) = shading_frame(&hit, scene.materials[index].double_sided);
+    // φo = 0: the frame's x axis along wo's tangential part.
+    let frame = Frame::from_normal_tangent(shading.n, -ray.dir);
+    let wo = frame.to_local(-ray.dir);
+    if wo.z <= 0.0 {
+        return None;
+    }
+    let brdf = &brdfs[index];
+    let split = &materials[index];
+    // The part a split caches (zero when path traced): what V leaves out.
+    let lambertian = match (split.mode, &split.envelope) {
+        (ShadingMode::LambertianSplit, Some(e)) => e.at(wo),
+        (ShadingMode::LambertianSplit, None) => {
+            super::lambertian_part(brdf, wo).map_or(Rgb::ZERO, |(l, _)| l)
+        }
+        _ => Rgb::ZERO,
+    };
+    let settings = ctx.settings;
+    let (m, n) = (tables.theta_strata, tables.phi_strata);
+    let cell = std::f64::consts::PI / (m * n) as f64;
+    let pixel = (y * settings.width + x) as u32;
+    let fi = projector.project(brdf, wo, even[index]);
+    let footprint = pixel_footprint(ctx.camera, x, y, hit.p, ng);
+    let mut scratch = RadianceScratch::default();
+    // Two independent gathers A and B (module doc).
+    let mut truth = [[0.0f64; 3]; 2];
+    let mut first = [[0.0f64; 3]; 2];
+    let mut weighted = [vec![[0.0f64; 3]; m * n], vec![[0.0f64; 3]; m * n]];
+    let mut radiance = [vec![Rgb::ZERO; m * n], vec![Rgb::ZERO; m * n]];
+    // (f − c)² cos / p at gather A's directions, zero where the final pass's
+    // continuation would read a record (the first hit's material is a
+    // Table one) instead of tracing a path.
+    let mut noise_weight = vec![[0.0f64; 3]; m * n];
+    // Shaded values per gather, channel, band count and offset (0: none).
+    let mut shaded = [[[[0.0f64; 5]; MAX_BANDS]; 3]; 2];
+    for g in 0..2 {
+        let key = hash2(DOMAIN_PILOT, hash2(pixel, g as u32));
+        let query = RadianceGatherQuery {
+            p: hit.p,
+            frame,
+            ng,
+            depth: 1,
+            seed: settings.seed,
+            key,
+            rotational: false,
+        };
+        let gather = gather_radiance::<MAX_COEFFICIENTS>(
+            scene,
+            ctx.params,
+            tables,
+            &query,
+            &mut scratch,
+            counters,
+        );
+        radiance[g].copy_from_slice(scratch.radiance());
+        for (cell_index, &l) in scratch.radiance().iter().enumerate() {
+            let (j, k) = (cell_index / n, cell_index % n);
+            let mut sampler = Sampler::new(settings.seed, DOMAIN_GATHER, key, cell_index as u32);
+            let local = stratum_direction((j, k), (m, n), sampler.next_2d());
+            let f = brdf.eval(wo, local);
+            let pdf = if split.mode == ShadingMode::LambertianSplit {
+                brdf.eval_pdf_remainder(wo, local).1
+            } else {
+                brdf.pdf(wo, local)
+            };
+            let w = f - lambertian;
+            for ch in 0..3 {
+                let (lc, fc, wc) = (f64::from(l[ch]), f64::from(f[ch]), f64::from(w[ch]));
+                truth[g][ch] += cell * lc * fc;
+                first[g][ch] += cell * lc * wc;
+                if pdf > 0.0 && local.z > 0.0 {
+                    weighted[g][cell_index][ch] =
+                        lc * wc * (f64::from(local.z) / f64::from(pdf)).sqrt();
+                }
+            }
+            if g == 0 && pdf > 0.0 && local.z > 0.0 {
+                counters.rays += 1;
+                let first_hit =
+                    scene.intersect(&spawn_ray(hit.p, ng, frame.from_local(local).normalize()));
+                let traced = first_hit
+                    .is_some_and(|h| materials[h.material as usize].mode != ShadingMode::Table);
+                if traced {
+                    for ch in 0..3 {
+                        noise_weight[cell_index][ch] =
+                            f64::from(w[ch]).powi(2) * f64::from(local.z) / f64::from(pdf);
+                    }
+                }
+            }
+        }
+        // The record's radius before the glossy scale: ½ the nearest hit,
+        // gradient-limited on each channel's λ₀ as the overture does.
+        let mut limited_radius = 0.5 * gather.min_distance;
+        if settings.cache.gradient_limiting {
+            for ch in 0..3 {
+                let l0 = gather.coefficients.channels[ch].0[0];
+                let norm = Vec2::new(
+                    gather.grad_t.channels[ch].0[0],
+                    gather.grad_b.channels[ch].0[0],
+                )
+                .length();
+                if norm > 0.0 && l0 / norm < limited_radius {
+                    limited_radius = (l0 / norm).max(0.0);
+                }
+            }
+        }
+        // Σ_{i<n²} (λ_i + δ·∇λ_i) f_i(wo) at δ = 0 and ±δ_n t, ±δ_n b.
+        for ch in 0..3 {
+            let (lambda, gt, gb) = (
+                &gather.coefficients.channels[ch].0,
+                &gather.grad_t.channels[ch].0,
+                &gather.grad_b.channels[ch].0,
+            );
+            let (mut s0, mut st, mut sb) = (0.0f64, 0.0f64, 0.0f64);
+            let mut i = 0;
+            for (band, out) in shaded[g][ch].iter_mut().enumerate() {
+                while i < (band + 1) * (band + 1) {
+                    s0 += f64::from(lambda[i]) * fi[ch][i];
+                    st += f64::from(gt[i]) * fi[ch][i];
+                    sb += f64::from(gb[i]) * fi[ch][i];
+                    i += 1;
+                }
+                let delta = f64::from(offset(settings, limited_radius, footprint, band + 1));
+                *out = [
+                    s0,
+                    s0 + delta * st,
+                    s0 - delta * st,
+                    s0 + delta * sb,
+                    s0 - delta * sb,
+                ];
+            }
+        }
+    }
+    let mut cached_error = [0.0f64; MAX_BANDS];
+    for (band, e) in cached_error.iter_mut().enumerate() {
+        for ch in 0..3 {
+            let (a, b) = (&shaded[0][ch][band], &shaded[1][ch][band]);
+            // Truncation error² from independent gathers, plus the record's
+            // noise at the typical lookup offset (the mean of its four).
+            let bias2 = (truth[0][ch] - a[0]) * (truth[1][ch] - b[0]);
+            let noise = (1..5).map(|o| (a[o] - b[o]).powi(2)).sum::<f64>() / 8.0;
+            *e += bias2 + noise;
+        }
+    }
+    let mut variance = 0.0f64;
+    for ch in 0..3 {
+        let second: f64 = (0..m * n)
+            .map(|c| cell * weighted[0][c][ch] * weighted[1][c][ch])
+            .sum();
+        variance += (second - first[0][ch] * first[1][ch]).max(0.0);
+        // The continuation's own noise where it traces a path: per cell
+        // σ² ≈ ½ (L_A − L_B)² from the two gathers.
+        variance += (0..m * n)
+            .map(|c| {
+                let d = f64::from(radiance[0][c][ch] - radiance[1][c][ch]);
+                cell * 0.5 * d * d * noise_weight[c][ch]
+            })
+            .sum::<f64>();
+    }
+    Some(SiteEstimate {
+        material: hit.material,
+        cached_error,
+        variance,
+    })
+}
+
+/// The offset times which a lookup extrapolates an n-band record gathered
+/// here, on average: half its radius (the overture's rule in
+/// [`super::radiance`]: `radius` — ½ the nearest hit, gradient-limited —
+/// over the glossy scale, at most the pixel-footprint ceiling). Below the
+/// floor the overture raises the radius but scales the gradients down by
+/// the same factor, so the extrapolated change is that of the unraised one.
+fn offset(settings: &RenderSettings, radius: f32, footprint: f32, bands: usize) -> f32 {
+    let c = &settings.cache;
+    let scale = glossy_radius_scale(bands);
+    let r_min = c.quality * c.min_radius_pixels * footprint;
+    let r_max = (c.max_radius_pixels * footprint / scale).max(r_min);
+    0.5 * (radius / scale).min(r_max)
+}
