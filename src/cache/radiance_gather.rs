@@ -109,7 +109,19 @@ impl BoundaryTables {
         theta_edges: &[f64],
         phi_strata: usize,
         bands: usize,
+        basis: impl FnMut(f64, f64, &mut [f64; MAX_COEFFICIENTS]),
+    ) -> BoundaryTables {
+        Self::build(theta_edges, phi_strata, bands, basis, None)
+    }
+
+    /// [`with_basis`](Self::with_basis), with the cell integrals given
+    /// (`cells`, same layout) or computed by the tensor Gauss rule.
+    fn build(
+        theta_edges: &[f64],
+        phi_strata: usize,
+        bands: usize,
         mut basis: impl FnMut(f64, f64, &mut [f64; MAX_COEFFICIENTS]),
+        cells: Option<Vec<f32>>,
     ) -> BoundaryTables {
         assert!((1..=MAX_BANDS).contains(&bands));
         let n2 = bands * bands;
@@ -200,29 +212,32 @@ impl BoundaryTables {
         } else {
             0.0
         };
-        let mut cells = vec![0.0f32; n2 * mn];
-        for j in 0..m {
-            let (t0, t1) = (theta_edges[j], theta_edges[j + 1]);
-            for k in 0..n {
-                let (p0, p1) = (phi_edge(k), phi_edge(k + 1));
-                let mut acc = [0.0f64; MAX_COEFFICIENTS];
-                for &(x, wx) in &rule {
-                    let t = t0 + 0.5 * (x + 1.0) * (t1 - t0);
-                    for &(y, wy) in &rule {
-                        let phi = p0 + 0.5 * (y + 1.0) * (p1 - p0);
-                        // dω = sin θ dθ dφ.
-                        let w = 0.25 * wx * wy * (t1 - t0) * (p1 - p0) * t.sin();
-                        basis(t, phi, &mut h);
-                        for (a, hi) in acc[..n2].iter_mut().zip(&h) {
-                            *a += w * hi;
+        let cells = cells.unwrap_or_else(|| {
+            let mut cells = vec![0.0f32; n2 * mn];
+            for j in 0..m {
+                let (t0, t1) = (theta_edges[j], theta_edges[j + 1]);
+                for k in 0..n {
+                    let (p0, p1) = (phi_edge(k), phi_edge(k + 1));
+                    let mut acc = [0.0f64; MAX_COEFFICIENTS];
+                    for &(x, wx) in &rule {
+                        let t = t0 + 0.5 * (x + 1.0) * (t1 - t0);
+                        for &(y, wy) in &rule {
+                            let phi = p0 + 0.5 * (y + 1.0) * (p1 - p0);
+                            // dω = sin θ dθ dφ.
+                            let w = 0.25 * wx * wy * (t1 - t0) * (p1 - p0) * t.sin();
+                            basis(t, phi, &mut h);
+                            for (a, hi) in acc[..n2].iter_mut().zip(&h) {
+                                *a += w * hi;
+                            }
                         }
                     }
-                }
-                for (i, a) in acc[..n2].iter().enumerate() {
-                    cells[i * mn + j * n + k] = *a as f32;
+                    for (i, a) in acc[..n2].iter().enumerate() {
+                        cells[i * mn + j * n + k] = *a as f32;
+                    }
                 }
             }
-        }
+            cells
+        });
         BoundaryTables {
             theta_strata: m,
             phi_strata: n,
@@ -248,10 +263,17 @@ impl BoundaryTables {
                     .asin()
             })
             .collect();
-        BoundaryTables::with_basis(&edges, phi_strata, bands, |t, p, out| {
-            let (s, c) = t.sin_cos();
-            crate::hsh::basis::eval_recurrence(bands, s * p.cos(), s * p.sin(), c, out);
-        })
+        let cells = hsh_cells(&edges, phi_strata, bands);
+        BoundaryTables::build(
+            &edges,
+            phi_strata,
+            bands,
+            |t, p, out| {
+                let (s, c) = t.sin_cos();
+                crate::hsh::basis::eval_recurrence(bands, s * p.cos(), s * p.sin(), c, out);
+            },
+            Some(cells),
+        )
     }
 
     /// `λ_i = Σ_cells L_cell ∫_cell H_i dω` for the leading `n2` coefficients.
@@ -459,6 +481,55 @@ impl RadianceScratch {
     }
 }
 
+/// ∫_cell H_i dω of the HSH basis by separation: H_l^m(θ, φ) = A_l^m(θ) ·
+/// cos mφ (m ≥ 0) or sin |m|φ (m < 0), so each cell integral is the θ
+/// integral of A (the 12-point Gauss rule of the edges, in sin θ dθ) times the
+/// exact φ integral of the harmonic. A_l^m is read off the basis at φ = 0
+/// (m ≥ 0) and φ = π/(2|m|) (m < 0). Equal to the tensor rule of
+/// [`BoundaryTables::with_basis`] (tested), ~50× cheaper at 10 bands.
+fn hsh_cells(theta_edges: &[f64], n: usize, bands: usize) -> Vec<f32> {
+    let n2 = bands * bands;
+    let m = theta_edges.len() - 1;
+    let mn = m * n;
+    let rule = gauss_legendre(12);
+    let tau = std::f64::consts::TAU;
+    let orders: Vec<i32> = (0..n2).map(|i| crate::hsh::band_and_order(i).1).collect();
+    let mut h = [0.0f64; MAX_COEFFICIENTS];
+    let mut cells = vec![0.0f32; n2 * mn];
+    for j in 0..m {
+        let (t0, t1) = (theta_edges[j], theta_edges[j + 1]);
+        // Row integrals ∫ A_i(θ) sin θ dθ.
+        let mut row = [0.0f64; MAX_COEFFICIENTS];
+        for &(x, w) in &rule {
+            let t = t0 + 0.5 * (x + 1.0) * (t1 - t0);
+            let w = 0.5 * w * (t1 - t0) * t.sin();
+            let (s, c) = t.sin_cos();
+            for q in 0..bands {
+                let phi = if q == 0 { 0.0 } else { 0.25 * tau / q as f64 };
+                crate::hsh::basis::eval_recurrence(bands, s * phi.cos(), s * phi.sin(), c, &mut h);
+                for (i, (r, &o)) in row[..n2].iter_mut().zip(&orders).enumerate() {
+                    if (q == 0 && o >= 0) || (q > 0 && o == -(q as i32)) {
+                        *r += w * h[i];
+                    }
+                }
+            }
+        }
+        for k in 0..n {
+            let (p0, p1) = (tau * k as f64 / n as f64, tau * (k + 1) as f64 / n as f64);
+            for (i, &o) in orders.iter().enumerate() {
+                let q = f64::from(o.unsigned_abs());
+                let phi_integral = match o.cmp(&0) {
+                    std::cmp::Ordering::Equal => p1 - p0,
+                    std::cmp::Ordering::Greater => ((q * p1).sin() - (q * p0).sin()) / q,
+                    std::cmp::Ordering::Less => ((q * p0).cos() - (q * p1).cos()) / q,
+                };
+                cells[i * mn + j * n + k] = (row[i] * phi_integral) as f32;
+            }
+        }
+    }
+    cells
+}
+
 /// Local direction of cell (j, k) of the M × N cosine-stratified grid
 /// (module doc) at jitter `u`: sin²θ = (j + u.x)/M, φ = 2π(k + u.y)/N.
 #[inline]
@@ -571,6 +642,23 @@ pub fn gather_radiance<const N2: usize>(
 
 #[cfg(test)]
 mod tests {
+    /// The separable HSH cell integrals equal the tensor Gauss rule's.
+    #[test]
+    fn separable_cells_match_tensor_rule() {
+        let (m, n, bands) = (8usize, 24usize, MAX_BANDS);
+        let fast = BoundaryTables::hsh(m, n, bands);
+        let edges: Vec<f64> = (0..=m)
+            .map(|j| (j as f64 / m as f64).sqrt().asin())
+            .collect();
+        let slow = BoundaryTables::with_basis(&edges, n, bands, |t, p, out| {
+            let (s, c) = t.sin_cos();
+            crate::hsh::basis::eval_recurrence(bands, s * p.cos(), s * p.sin(), c, out);
+        });
+        let scale = slow.cells.iter().fold(0.0f32, |a, v| a.max(v.abs()));
+        for (i, (a, b)) in fast.cells.iter().zip(&slow.cells).enumerate() {
+            assert!((a - b).abs() <= 1e-5 * scale, "cell {i}: {a} vs {b}");
+        }
+    }
 
     /// The comparison-based sector equals ⌊φ / 45°⌋ from atan2 away from the
     /// sector boundaries.
