@@ -16,6 +16,11 @@
 //! BRDF importance sampling; their continuation reaches depth 2, where the
 //! depth-2 records placed by the overture's probes serve it.
 //!
+//! Which materials are cached: those whose BRDF table meets the band
+//! tolerance, plus those the band pilot ([`crate::cache::pilot`]) finds
+//! would err less from n-band records than path traced, measured on the
+//! scene before the overture (`--pilot`).
+//!
 //! Bias: interpolation only — each record's gather has the depth budget of
 //! its vertex, so the cache converges to the path tracer as records densify.
 //!
