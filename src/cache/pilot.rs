@@ -329,17 +329,7 @@ fn measure_site(
         // gradient-limited on each channel's λ₀ as the overture does.
         let mut limited_radius = 0.5 * gather.min_distance;
         if settings.cache.gradient_limiting {
-            for ch in 0..3 {
-                let l0 = gather.coefficients.channels[ch].0[0];
-                let norm = Vec2::new(
-                    gather.grad_t.channels[ch].0[0],
-                    gather.grad_b.channels[ch].0[0],
-                )
-                .length();
-                if norm > 0.0 && l0 / norm < limited_radius {
-                    limited_radius = (l0 / norm).max(0.0);
-                }
-            }
+            gather.limit_radius(&mut limited_radius);
         }
         // Σ_{i<n²} (λ_i + δ·∇λ_i) f_i(wo) at δ = 0 and ±δ_n t, ±δ_n b.
         for ch in 0..3 {

@@ -710,14 +710,7 @@ fn visit_site(
         let geometric_radius = radius;
         // Gradient limiting on the DC coefficient λ₀ of each channel.
         if c.gradient_limiting {
-            for ch in 0..3 {
-                let l0 = g.coefficients.channels[ch].0[0];
-                let norm = Vec2::new(g.grad_t.channels[ch].0[0], g.grad_b.channels[ch].0[0]).length();
-                if norm > 0.0 && l0 / norm < radius {
-                    radius = (l0 / norm).max(0.0);
-                    out.stats.gradient_limited += 1;
-                }
-            }
+            out.stats.gradient_limited += g.limit_radius(&mut radius);
         }
         // The glossy tightening first, then the pixel-footprint floor on the
         // support R/κ the overture's metric gives the record (module doc,

@@ -467,6 +467,26 @@ pub fn horizon_sector(x: f32, y: f32) -> usize {
     2 * q + usize::from(v >= u)
 }
 
+impl<const N2: usize> RadianceGather<N2> {
+    /// Gradient limiting on the DC coefficient λ₀ of each channel: `radius`
+    /// shrinks to λ₀ / |∇λ₀| where that is smaller (the record's first-order
+    /// extrapolation then cannot drive λ₀ negative). Returns how many
+    /// channels limited it.
+    pub fn limit_radius(&self, radius: &mut f32) -> u64 {
+        let mut limited = 0;
+        for ch in 0..3 {
+            let l0 = self.coefficients.channels[ch].0[0];
+            let norm =
+                Vec2::new(self.grad_t.channels[ch].0[0], self.grad_b.channels[ch].0[0]).length();
+            if norm > 0.0 && l0 / norm < *radius {
+                *radius = (l0 / norm).max(0.0);
+                limited += 1;
+            }
+        }
+        limited
+    }
+}
+
 /// Per-thread buffers.
 #[derive(Default)]
 pub struct RadianceScratch {
