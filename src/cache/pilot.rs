@@ -120,8 +120,8 @@ struct SiteEstimate {
 }
 
 /// Measure every candidate (`candidates[i]`: material i may be cached by the
-/// pilot) and return the estimates of those with at least one site;
-/// `counters` receives the pilot's rays.
+/// pilot) seen at [`MIN_PILOT_SITES`] or more grid points and return their
+/// estimates (None for the others); `counters` receives the pilot's rays.
 pub fn run_pilot(
     ctx: &PilotContext,
     materials: &[MaterialShading],
@@ -144,7 +144,6 @@ pub fn run_pilot(
         .zip(candidates)
         .map(|(b, &c)| c && is_isotropic(b) && is_mirror_symmetric(b))
         .collect();
-    let projector = PointProjector::default();
     let offset = PILOT_SPACING / 2;
     let pixels: Vec<(usize, usize)> = (offset..s.height)
         .step_by(PILOT_SPACING)
@@ -175,6 +174,7 @@ pub fn run_pilot(
     }
     let candidates = &candidates[..];
     let tables = BoundaryTables::hsh(ctx.strata.0, ctx.strata.1, MAX_BANDS);
+    let projector = PointProjector::default();
     let sites: Vec<(Option<SiteEstimate>, Counters)> = pixels
         .par_iter()
         .map(|&(x, y)| {
