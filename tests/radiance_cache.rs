@@ -893,6 +893,15 @@ fn pilot_lowers_the_error_on_the_metal_room() {
             m.lum_ratio - 1.0
         );
         assert_eq!(pilot, !cached.is_empty(), "pilot {pilot}: {cached:?}");
+        // (Σw)²/Σw² lies in [1, records in reach] (Cauchy–Schwarz); the
+        // room's glossy walls are served by several records at once.
+        assert!(!report.effective_records.is_empty());
+        for &(bands, n) in &report.effective_records {
+            assert!(
+                (1.0..20.0).contains(&n),
+                "{bands} bands: {n} effective records"
+            );
+        }
         if pilot {
             s.threads = Some(1);
             let one = render_with(&scene, &camera, &s, false);

@@ -84,7 +84,7 @@ use super::envelope::LambertianEnvelope;
 use crate::brdf::hsh_table::HshBrdfTable;
 use crate::camera::PerspectiveCamera;
 use crate::color::Rgb;
-use crate::hsh::{rotation_between, RgbCoefficients, Rotation};
+use crate::hsh::{rotation_between, RgbCoefficients, Rotation, MAX_BANDS};
 use crate::math::sampler::hash2;
 use crate::math::{Frame, Sampler};
 use crate::scene::Scene;
@@ -228,6 +228,19 @@ pub struct RadianceLookupCounters {
     pub lookups: AtomicU64,
     pub hits: AtomicU64,
     pub negative_clamps: AtomicU64,
+    /// Per band count, camera-vertex (depth 1) hits of Table materials and
+    /// the sum of their effective record counts (Σw)²/Σw² in 1/1024 units
+    /// (integers, so the sum commutes).
+    pub effective: [(AtomicU64, AtomicU64); MAX_BANDS + 1],
+}
+
+/// What one lookup interpolated.
+#[derive(Clone, Copy, Debug)]
+pub struct Interpolated<const N2: usize> {
+    pub coefficients: RgbCoefficients<N2>,
+    /// (Σw)² / Σw² of the contributing records: the factor by which the
+    /// weighted mean of independent records has less variance than one.
+    pub effective_records: f32,
 }
 
 impl RadianceCache {
@@ -326,10 +339,11 @@ impl RadianceCache {
         frame: &Frame,
         depth: u8,
         metric: &Metric,
-    ) -> (RgbCoefficients<N2>, f32) {
+    ) -> (RgbCoefficients<N2>, f32, f32) {
         let bands = crate::hsh::bands_of(N2) as u8;
         let mut sum = RgbCoefficients::<N2>::default();
         let mut weight = 0.0f32;
+        let mut weight_sq = 0.0f32;
         let mut visit = |r: &RadianceRecord| {
             if r.depth != depth || r.bands < bands || r.occluded(p) {
                 return;
@@ -344,10 +358,11 @@ impl RadianceCache {
                     }
                 }
                 weight += w;
+                weight_sq += w * w;
             }
         };
         self.for_each_at(p, depth, &mut visit);
-        (sum, weight)
+        (sum, weight, weight_sq)
     }
 
     /// Interpolated incident radiance coefficients, or `None` on a miss.
@@ -358,8 +373,8 @@ impl RadianceCache {
         frame: &Frame,
         depth: u8,
         metric: &Metric,
-    ) -> Option<RgbCoefficients<N2>> {
-        let (mut sum, weight) = self.accumulate::<N2>(p, frame, depth, metric);
+    ) -> Option<Interpolated<N2>> {
+        let (mut sum, weight, weight_sq) = self.accumulate::<N2>(p, frame, depth, metric);
         if weight <= MIN_WEIGHT {
             return None;
         }
@@ -369,7 +384,10 @@ impl RadianceCache {
                 *v *= inv;
             }
         }
-        Some(sum)
+        Some(Interpolated {
+            coefficients: sum,
+            effective_records: weight * weight / weight_sq,
+        })
     }
 
     /// Σ w_k of the records that would serve a query with `bands` bands at
@@ -768,6 +786,31 @@ impl RadianceLookupCounters {
         if hit {
             self.hits.fetch_add(1, Ordering::Relaxed);
         }
+    }
+
+    /// Count a camera-vertex lookup of `bands`-band records that hit.
+    #[inline]
+    pub fn count_effective(&self, bands: usize, effective_records: f32) {
+        let (hits, sum) = &self.effective[bands.min(MAX_BANDS)];
+        hits.fetch_add(1, Ordering::Relaxed);
+        sum.fetch_add((effective_records * 1024.0) as u64, Ordering::Relaxed);
+    }
+
+    /// Mean effective record count per band count (those with lookups).
+    pub fn mean_effective(&self) -> Vec<(usize, f64)> {
+        self.effective
+            .iter()
+            .enumerate()
+            .filter_map(|(bands, (hits, sum))| {
+                let n = hits.load(Ordering::Relaxed);
+                (n > 0).then(|| {
+                    (
+                        bands,
+                        sum.load(Ordering::Relaxed) as f64 / 1024.0 / n as f64,
+                    )
+                })
+            })
+            .collect()
     }
 }
 

@@ -153,7 +153,8 @@ impl RadianceCacheIntegrator<'_> {
                     .cache
                     .lookup::<4>(v.hit.p, &v.frame, v.depth as u8, &self.metric);
                 self.counters.count(lambda.is_some());
-                let mut split = Split::cached(lambertian * irradiance(&lambda?), lambertian, exact)
+                let lambda = lambda?.coefficients;
+                let mut split = Split::cached(lambertian * irradiance(&lambda), lambertian, exact)
                     .ending(scene);
                 split.signed = signed;
                 Some(split)
@@ -163,7 +164,13 @@ impl RadianceCacheIntegrator<'_> {
                 let shaded = crate::with_band_count!(shading.bands, N2 => {
                     self.cache
                         .lookup::<N2>(v.hit.p, &v.frame, v.depth as u8, &self.metric)
-                        .map(|lambda| shade_clamped::<N2>(table, v.wo, &lambda))
+                        .map(|lambda| {
+                            if v.depth == 1 {
+                                self.counters
+                                    .count_effective(shading.bands, lambda.effective_records);
+                            }
+                            shade_clamped::<N2>(table, v.wo, &lambda.coefficients)
+                        })
                 })
                 .flatten();
                 self.counters.count(shaded.is_some());
@@ -333,6 +340,8 @@ pub struct RadianceCacheReport {
     pub lookups: u64,
     pub hits: u64,
     pub negative_clamps: u64,
+    /// Mean (Σw)²/Σw² of camera-vertex Table lookups per band count.
+    pub effective_records: Vec<(usize, f64)>,
     pub bake_seconds: f64,
     pub pilot_seconds: f64,
     pub overture_seconds: f64,
@@ -383,6 +392,11 @@ impl RadianceCacheReport {
             "final_lookups": self.lookups,
             "final_hit_rate": self.hits as f64 / self.lookups.max(1) as f64,
             "negative_radiance_clamps": self.negative_clamps,
+            "lookup_effective_records": self
+                .effective_records
+                .iter()
+                .map(|(b, n)| (b.to_string(), serde_json::Value::from(*n)))
+                .collect::<serde_json::Map<_, _>>(),
             "overture_spacings": self.fill.spacings,
             "records_per_pass": self.fill.pass_records,
             "seconds_per_pass": self.fill.pass_seconds,
@@ -525,6 +539,7 @@ pub fn render_radiance_cache(
         lookups: counters.lookups.load(Ordering::Relaxed),
         hits: counters.hits.load(Ordering::Relaxed),
         negative_clamps: counters.negative_clamps.load(Ordering::Relaxed),
+        effective_records: counters.mean_effective(),
         bake_seconds,
         pilot_seconds,
         overture_seconds,
