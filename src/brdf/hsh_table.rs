@@ -24,6 +24,9 @@
 //! GGX α ≈ 0.05; the unit tests check it against a rule with twice the nodes
 //! in each variable. Exactly Lambertian BRDFs use a small rule that is exact
 //! for them (f cos H_i is a polynomial of degree ≤ 10 in μ times cos mφ).
+//! A render's bake ([`HshBrdfTable::bake_reported`]) takes the coarsest of
+//! two cheaper rules that matches the default one on six check nodes to a
+//! tenth of the n-band truncation residual: rough lobes cost 1/16.
 //!
 //! # Band selection
 //! The relative L2 truncation error of f·cos at n bands, over wi and wo,
@@ -485,6 +488,50 @@ fn band_errors(brdf: &AnyBrdf, quadrature: Quadrature) -> [f64; MAX_BANDS] {
     truncation_errors(&nodes, &weights, phi_bins)
 }
 
+/// Cheaper incident rules a render-time bake may use, coarsest first
+/// ([`HshBrdfTable::bake_reported`]).
+pub const COARSE_QUADRATURES: [Quadrature; 2] = [
+    Quadrature { mu: 32, phi: 64 },
+    Quadrature { mu: 64, phi: 128 },
+];
+
+/// Table θo nodes on which a coarse rule is checked: normal, 22.5°, 45°,
+/// 67.5° and the last two (near grazing the forward peak is narrowest).
+fn check_thetas() -> Vec<f64> {
+    [0, 16, 32, 48, THETA_BINS - 2, THETA_BINS - 1]
+        .map(|k| theta_node(k, THETA_BINS))
+        .to_vec()
+}
+
+/// The coarsest rule of [`COARSE_QUADRATURES`] that integrates `brdf`'s
+/// `bands`-band coefficients at the check nodes to within a tenth of the
+/// truncation residual ‖g − P_n g‖ (or 1e-5 ‖g‖) of the default rule;
+/// else the default. Exactly Lambertian BRDFs use their exact small rule
+/// whatever is asked ([`project_nodes`]).
+fn sufficient_quadrature(brdf: &AnyBrdf, bands: usize) -> Quadrature {
+    if is_lambertian(brdf) {
+        return QUADRATURE_DEFAULT;
+    }
+    let phi_bins = if is_isotropic(brdf) { 1 } else { PHI_BINS };
+    let thetas = check_thetas();
+    let reference = project_nodes(brdf, &thetas, phi_bins, QUADRATURE_DEFAULT, bands);
+    let n2 = bands * bands;
+    COARSE_QUADRATURES
+        .into_iter()
+        .find(|&q| {
+            let coarse = project_nodes(brdf, &thetas, phi_bins, q, bands);
+            coarse.iter().zip(&reference).all(|((a, _), (c, norm2))| {
+                (0..3).all(|ch| {
+                    let diff: f64 = (0..n2).map(|i| (a[ch][i] - c[ch][i]).powi(2)).sum();
+                    let captured: f64 = c[ch][..n2].iter().map(|v| v * v).sum();
+                    let residual = (norm2[ch] - captured).max(0.0).sqrt();
+                    diff.sqrt() <= (0.1 * residual).max(1e-5 * norm2[ch].sqrt())
+                })
+            })
+        })
+        .unwrap_or(QUADRATURE_DEFAULT)
+}
+
 fn table_thetas() -> Vec<f64> {
     (0..THETA_BINS).map(|k| theta_node(k, THETA_BINS)).collect()
 }
@@ -502,9 +549,19 @@ impl HshBrdfTable {
     /// ([`band_report`] of the same BRDF: they are what the bake would
     /// compute), so choosing a band count and baking projects the error
     /// nodes once.
+    ///
+    /// The incident rule is the coarsest of [`COARSE_QUADRATURES`] (else the
+    /// default) whose coefficients at the check nodes ([`check_thetas`])
+    /// differ from the default rule's by at most a tenth of the n-band
+    /// truncation residual there (or 1e-5 ‖g‖), the bound the unit tests
+    /// hold the default rule to against a rule twice as fine: the table's
+    /// truncation, not its integration, still limits its accuracy, and a
+    /// rough lobe is integrated at 1/16 of the cost. (The BRDF library's
+    /// tables on disk keep the default rule: [`bake`](Self::bake).)
     pub fn bake_reported(brdf: &AnyBrdf, bands: usize, report: &BandReport) -> HshBrdfTable {
         let errors: [f64; MAX_BANDS] = std::array::from_fn(|k| report.errors[k].1);
-        Self::bake_inner(brdf, bands, QUADRATURE_DEFAULT, errors)
+        let quadrature = sufficient_quadrature(brdf, bands);
+        Self::bake_inner(brdf, bands, quadrature, errors)
     }
 
     /// [`bake`](Self::bake) with an explicit incident quadrature (tests).
@@ -911,6 +968,83 @@ mod tests {
                 (lo - Rgb::new(0.8, 0.5, 0.2)).abs().max_element() < 1e-5,
                 "{lo}"
             );
+        }
+    }
+
+    /// A render-time bake's coarse rule meets, at every table node (not only
+    /// the six it is checked on), the bound it is chosen by: the change from
+    /// the default rule is ≤ 1/10 of the n-band truncation residual (or
+    /// 1e-5 ‖g‖), i.e. it moves the table's error by ≤ 0.5 %. Rough lobes
+    /// must pick a coarse rule (else this checks nothing) and sharp ones
+    /// the default.
+    #[test]
+    fn render_bake_rule_is_sufficient_at_every_node() {
+        use crate::brdf::{GgxPlastic, GltfPbr, Ward};
+        // (BRDF, bands, whether it must get a coarse rule: None = either).
+        let cases: Vec<(AnyBrdf, usize, Option<bool>)> = vec![
+            (
+                GgxConductor::new(Rgb::new(0.9, 0.6, 0.3), 1.0).into(),
+                3,
+                Some(true),
+            ),
+            (
+                GgxConductor::new(Rgb::splat(0.9), 0.45).into(),
+                6,
+                Some(true),
+            ),
+            (GgxConductor::new(Rgb::splat(0.9), 0.25).into(), 10, None),
+            (
+                GgxConductor::new(Rgb::splat(0.9), 0.05).into(),
+                10,
+                Some(false),
+            ),
+            (
+                ModifiedPhong::new(Rgb::splat(0.2), Rgb::splat(0.7), 8.0).into(),
+                6,
+                Some(true),
+            ),
+            (
+                GgxPlastic::new(Rgb::new(0.5, 0.1, 0.1), 1.5, 0.5)
+                    .unwrap()
+                    .into(),
+                5,
+                None,
+            ),
+            (
+                GltfPbr::new(Rgb::new(0.6, 0.44, 0.01), 1.0, 0.83, 1.5, 1.0, Rgb::ONE).into(),
+                4,
+                None,
+            ),
+            (
+                Ward::new(Rgb::splat(0.1), Rgb::splat(0.4), 0.3, 0.6).into(),
+                4,
+                None,
+            ),
+        ];
+        for (brdf, bands, coarse) in &cases {
+            let q = sufficient_quadrature(brdf, *bands);
+            eprintln!("{brdf:?} at {bands} bands: {q:?}");
+            if let Some(coarse) = coarse {
+                assert_eq!(*coarse, q != QUADRATURE_DEFAULT, "{brdf:?}: {q:?}");
+            }
+            let phi_bins = if is_isotropic(brdf) { 1 } else { PHI_BINS };
+            let thetas = table_thetas();
+            let reference = project_nodes(brdf, &thetas, phi_bins, QUADRATURE_DEFAULT, *bands);
+            let adaptive = project_nodes(brdf, &thetas, phi_bins, q, *bands);
+            let n2 = bands * bands;
+            for (node, ((a, _), (c, norm2))) in adaptive.iter().zip(&reference).enumerate() {
+                for ch in 0..3 {
+                    let diff: f64 = (0..n2).map(|i| (a[ch][i] - c[ch][i]).powi(2)).sum();
+                    let captured: f64 = c[ch][..n2].iter().map(|v| v * v).sum();
+                    let residual = (norm2[ch] - captured).max(0.0).sqrt();
+                    let bound = (0.1 * residual).max(1e-5 * norm2[ch].sqrt());
+                    assert!(
+                        diff.sqrt() <= bound,
+                        "{brdf:?} node {node}: change {} > {bound}",
+                        diff.sqrt()
+                    );
+                }
+            }
         }
     }
 
