@@ -914,3 +914,156 @@ fn pilot_lowers_the_error_on_the_metal_room() {
         "the pilot did not lower the error: {errors:?}"
     );
 }
+
+/// The glTF BRDF is affine in its base colour b, so a base-textured
+/// material's two tables (b = 0 and the difference to b = 1) shade every
+/// texel as the table baked at that texel's colour does: for a tinted rough
+/// metal and a dielectric with a tinted specular layer, random incident
+/// coefficients and colours, within 1e-4 of the shaded value (f32 tables;
+/// measured ≤ 3e-6). It fails if a texel's colour enters any other way.
+#[test]
+fn base_colour_tables_shade_every_texel() {
+    use radcache::brdf::GltfPbr;
+    use radcache::cache::radiance::{shade_base_clamped, shade_clamped};
+    const N2: usize = 25;
+    let pbr = |base: Rgb, metallic: f32, roughness: f32, ior: f32, tint: Rgb| -> AnyBrdf {
+        GltfPbr::new(base, metallic, roughness, ior, 1.0, tint).into()
+    };
+    let mut state = 0x1234_5678u32;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        state as f32 / u32::MAX as f32
+    };
+    for (metallic, roughness, ior, tint) in [
+        (1.0f32, 0.8f32, 1.5f32, Rgb::ONE),
+        (0.0, 0.75, 1.7, Rgb::new(1.0, 0.7, 0.4)),
+        (0.4, 0.9, 1.5, Rgb::ONE),
+    ] {
+        let black = HshBrdfTable::bake(&pbr(Rgb::ZERO, metallic, roughness, ior, tint), 5);
+        let white = HshBrdfTable::bake(&pbr(Rgb::ONE, metallic, roughness, ior, tint), 5);
+        let difference = white.difference(&black);
+        for _ in 0..4 {
+            let base = Rgb::new(next(), next(), next());
+            let direct = HshBrdfTable::bake(&pbr(base, metallic, roughness, ior, tint), 5);
+            let mut lambda = RgbCoefficients::<N2>::default();
+            for c in &mut lambda.channels {
+                c.0[0] = 1.0;
+                for v in c.0[1..].iter_mut() {
+                    *v = 0.3 * (next() - 0.5);
+                }
+            }
+            for wo in [
+                Vec3::Z,
+                Vec3::new(0.6, 0.0, 0.8),
+                Vec3::new(-0.2, 0.9, 0.387),
+            ] {
+                let wo = wo.normalize();
+                let (a, _) = shade_base_clamped::<N2>((&black, &difference), base, wo, &lambda);
+                let (b, _) = shade_clamped::<N2>(&direct, wo, &lambda);
+                let rel = (a - b).abs().max_element() / b.max_element();
+                assert!(
+                    b.max_element() > 0.01 && rel < 1e-4,
+                    "metallic {metallic} base {base} wo {wo}: {a} vs {b} ({rel:.2e})"
+                );
+            }
+        }
+    }
+}
+
+/// [`glossy_floor_scene`] with the floor's base colour a 2 × 2 checker
+/// texture (orange / blue, repeated 3 × 3): the floor is a Table material
+/// with a base-colour table, and the cache's image agrees with the path
+/// tracer's. A 1024-spp path-traced reference of another seed; the cache
+/// at 64 spp must keep the mean luminance within 2 % and err less than the
+/// path tracer at 64 spp. Measured: cache 1.9e-5, lum ratio 0.9996, path
+/// tracer 1.4e-4; shading every texel at b = 0 instead gives 6.4e-3 and
+/// 0.966 (both checks fail).
+#[test]
+fn base_textured_glossy_floor_is_cached() {
+    use radcache::scene::texture::{Texture, TextureRef, Wrap};
+    let mut scene_desc = scenes::description(scenes::camera_at(Vec3::new(0.0, 1.0, 3.0), 45.0));
+    let orange = glam::Vec4::new(0.9, 0.5, 0.15, 1.0);
+    let blue = glam::Vec4::new(0.15, 0.3, 0.9, 1.0);
+    scene_desc.textures.push(Texture {
+        width: 2,
+        height: 2,
+        texels: vec![orange, blue, blue, orange],
+        wrap_s: Wrap::Repeat,
+        wrap_t: Wrap::Repeat,
+        nearest: true,
+    });
+    scene_desc.materials.push(Material {
+        metallic: 1.0,
+        roughness: 0.5f32.sqrt(),
+        base_color: glam::Vec4::ONE,
+        base_color_texture: Some(TextureRef::with_transform(
+            0,
+            0,
+            glam::Vec2::ZERO,
+            0.0,
+            glam::Vec2::ONE,
+        )),
+        ..scenes::lambert(Vec3::splat(0.9))
+    });
+    scene_desc
+        .materials
+        .push(scenes::lambert(Vec3::new(0.8, 0.1, 0.1)));
+    // Floor y = 0, |x|, |z| ≤ 3, uv = (x, z)/2 + ½ repeated: 3 × 3 checkers.
+    let mesh = &mut scene_desc.mesh;
+    for tri in scenes::quad(0.0, 3.0, true) {
+        let base = mesh.positions.len() as u32;
+        for p in tri {
+            mesh.positions.push(p);
+            mesh.normals.push(Vec3::Y);
+            mesh.uvs.push(glam::Vec2::new(p.x, p.z) / 2.0 + 0.5);
+        }
+        mesh.indices.push([base, base + 1, base + 2]);
+        mesh.material.push(0);
+    }
+    let (a, b, c, d) = (
+        Vec3::new(-3.0, 0.0, -1.0),
+        Vec3::new(3.0, 0.0, -1.0),
+        Vec3::new(3.0, 3.0, -1.0),
+        Vec3::new(-3.0, 3.0, -1.0),
+    );
+    scenes::push_flat(&mut scene_desc.mesh, &[[a, b, c], [a, c, d]], 1);
+    scene_desc.lights.push(PunctualLight::Point {
+        position: Vec3::new(0.5, 2.0, 0.5),
+        intensity: Rgb::splat(6.0),
+    });
+    let scene = Scene::from_description(Path::new("textured-floor"), scene_desc, None);
+    let width = 48;
+    let camera = scene.camera(None, width, width).unwrap();
+    let mut rs = settings(width, 1024, IntegratorKind::Path);
+    rs.seed = 5;
+    let reference = render_with(&scene, &camera, &rs, false).image;
+    let pt = render_with(
+        &scene,
+        &camera,
+        &settings(width, 64, IntegratorKind::Path),
+        false,
+    );
+    let pt_err = compare(&pt.image, &reference).unwrap().relmse;
+    let s = settings(width, 64, IntegratorKind::RadianceCache);
+    let (rc, report) = render_with_report(&scene, &camera, &s, false);
+    let report = report.and_then(|r| r.into_radiance()).unwrap();
+    let floor = &report.materials[0].1;
+    assert_eq!(floor.mode, ShadingMode::Table, "{floor:?}");
+    let m = compare(&rc.image, &reference).unwrap();
+    eprintln!(
+        "textured floor at {} bands: cache relMSE {:.3e}, lum ratio {:.4}; path 64 spp {pt_err:.3e}",
+        floor.bands, m.relmse, m.lum_ratio
+    );
+    assert!(
+        (m.lum_ratio - 1.0).abs() < 0.02,
+        "lum ratio {}",
+        m.lum_ratio
+    );
+    assert!(
+        m.relmse < pt_err,
+        "cache {:.3e} ≥ path {pt_err:.3e}",
+        m.relmse
+    );
+}

@@ -551,7 +551,7 @@ impl HshBrdfTable {
     /// nodes once.
     ///
     /// The incident rule is the coarsest of [`COARSE_QUADRATURES`] (else the
-    /// default) whose coefficients at the check nodes ([`check_thetas`])
+    /// default) whose coefficients at the check nodes (six θo nodes from normal to grazing)
     /// differ from the default rule's by at most a tenth of the n-band
     /// truncation residual there (or 1e-5 ‖g‖), the bound the unit tests
     /// hold the default rule to against a rule twice as fine: the table's
@@ -599,6 +599,28 @@ impl HshBrdfTable {
 
     pub fn bands(&self) -> usize {
         self.bands
+    }
+
+    /// The table of f − g from the tables of f (`self`) and g (projection
+    /// is linear); its band errors are `self`'s.
+    ///
+    /// # Panics
+    /// If the two tables' layouts differ.
+    pub fn difference(&self, other: &HshBrdfTable) -> HshBrdfTable {
+        assert_eq!(
+            (self.bands, self.theta_bins, self.phi_bins),
+            (other.bands, other.theta_bins, other.phi_bins),
+            "tables of different layouts"
+        );
+        HshBrdfTable {
+            data: self
+                .data
+                .iter()
+                .zip(&other.data)
+                .map(|(a, b)| a - b)
+                .collect(),
+            ..self.clone()
+        }
     }
 
     /// The same table with its leading `bands` bands (HSH is hierarchical:

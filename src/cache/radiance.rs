@@ -133,6 +133,11 @@ pub struct MaterialShading {
     pub mode: ShadingMode,
     /// Its HSH table (mode `Table` only).
     pub table: Option<Arc<HshBrdfTable>>,
+    /// A material whose only texture is its base colour: the glTF BRDF is
+    /// affine in baseColor b (gltf_pbr.rs), f = f|b=0 + b ⊙ (f|b=1 − f|b=0),
+    /// so `table` is the projection of f|b=0 and this one of the
+    /// difference, and a texel shades as ⟨λ, table⟩ + b ⊙ ⟨λ, base_table⟩.
+    pub base_table: Option<Arc<HshBrdfTable>>,
     /// Bands of its records (0 when path traced, 2 for the split).
     pub bands: usize,
     /// Relative L2 projection error of f·cos at `bands` (at 10 when the table
@@ -822,7 +827,23 @@ pub fn shade_clamped<const N2: usize>(
     wo: Vec3,
     incident: &RgbCoefficients<N2>,
 ) -> (Rgb, bool) {
-    let l = table.shade::<N2>(wo, incident);
+    clamp_shaded(table.shade::<N2>(wo, incident))
+}
+
+/// [`shade_clamped`] of a base-colour-textured material
+/// ([`MaterialShading::base_table`]) at a texel of base colour `base`.
+#[inline]
+pub fn shade_base_clamped<const N2: usize>(
+    (table, base_table): (&HshBrdfTable, &HshBrdfTable),
+    base: Rgb,
+    wo: Vec3,
+    incident: &RgbCoefficients<N2>,
+) -> (Rgb, bool) {
+    clamp_shaded(table.shade::<N2>(wo, incident) + base * base_table.shade::<N2>(wo, incident))
+}
+
+#[inline]
+fn clamp_shaded(l: Rgb) -> (Rgb, bool) {
     let clamped = l.min_element() < 0.0;
     (l.max(Rgb::ZERO), clamped)
 }

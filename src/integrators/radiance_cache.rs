@@ -4,7 +4,8 @@
 //! TVCG 2005); the machinery is in [`crate::cache::radiance`].
 //!
 //! Per pixel sample, at a vertex of depth d ∈ {1, 2} whose material is
-//! cached (its BRDF table meets the band tolerance, it is untextured):
+//! cached (its BRDF table meets the band tolerance; it is untextured or
+//! textured in its base colour b alone, then f_i = f_i|b=0 + b ⊙ Δf_i):
 //! `L_o = Le + NEE(f_r) + max(0, Σ_i λ_i f_i(wo))` where λ are the
 //! interpolated records gathered at the same depth. The cache holds the
 //! *indirect* incident radiance (gather rays skip the emission of the
@@ -12,7 +13,7 @@
 //! MIS gives almost entirely to the light sample at such vertices: without an
 //! environment light the path ends and the light sample takes weight 1
 //! (`path::BrdfStrategy::None`); with one, the BRDF ray stays for its MIS. Vertices that are not cached
-//! (sharp materials, textures, a cache miss, depth > 2) are path traced with
+//! (sharp materials, other textures, a cache miss, depth > 2) are path traced with
 //! BRDF importance sampling; their continuation reaches depth 2, where the
 //! depth-2 records placed by the overture's probes serve it.
 //!
@@ -47,12 +48,13 @@ use super::path::{
 };
 use super::Integrator;
 use crate::brdf::hsh_table::{band_report, BandReport, HshBrdfTable};
+use crate::brdf::AnyBrdf;
 use crate::cache::envelope::LambertianEnvelope;
 use crate::cache::lambertian_part;
 use crate::cache::pilot::{run_pilot, PilotContext, PilotEstimate};
 use crate::cache::radiance::{
-    fill_radiance, irradiance, shade_clamped, FillContext, MaterialShading, RadianceCache,
-    RadianceFillReport, RadianceLookupCounters, ShadingMode,
+    fill_radiance, irradiance, shade_base_clamped, shade_clamped, FillContext, MaterialShading,
+    RadianceCache, RadianceFillReport, RadianceLookupCounters, ShadingMode,
 };
 use crate::cache::radiance_gather::BoundaryTables;
 use crate::cache::Metric;
@@ -161,6 +163,7 @@ impl RadianceCacheIntegrator<'_> {
             }
             ShadingMode::Table => {
                 let table = shading.table.as_deref()?;
+                let base_table = shading.base_table.as_deref();
                 let shaded = crate::with_band_count!(shading.bands, N2 => {
                     self.cache
                         .lookup::<N2>(v.hit.p, &v.frame, v.depth as u8, &self.metric)
@@ -169,7 +172,15 @@ impl RadianceCacheIntegrator<'_> {
                                 self.counters
                                     .count_effective(shading.bands, lambda.effective_records);
                             }
-                            shade_clamped::<N2>(table, v.wo, &lambda.coefficients)
+                            match (base_table, v.brdf) {
+                                (Some(b), AnyBrdf::GltfPbr(pbr)) => shade_base_clamped::<N2>(
+                                    (table, b),
+                                    pbr.base_color,
+                                    v.wo,
+                                    &lambda.coefficients,
+                                ),
+                                _ => shade_clamped::<N2>(table, v.wo, &lambda.coefficients),
+                            }
                         })
                 })
                 .flatten();
@@ -186,8 +197,8 @@ impl RadianceCacheIntegrator<'_> {
     }
 }
 
-/// Whether a material's BRDF varies over the surface (then it is not cached:
-/// a table per texel is not built).
+/// Whether a material's BRDF varies over the surface (then no single table
+/// serves it: [`base_textured_shading`] handles a base-colour texture alone).
 fn is_textured(m: &Material) -> bool {
     m.base_color_texture.is_some()
         || m.metallic_roughness_texture.is_some()
@@ -209,7 +220,9 @@ fn is_black(brdf: &crate::brdf::AnyBrdf) -> bool {
 /// Per-material shading modes, tables and band counts: each untextured
 /// material's band report (16 θo nodes) gives the smallest band count within
 /// `tolerance` (or the forced `bands`), baked at that count →
-/// [`ShadingMode::Table`]; otherwise, if
+/// [`ShadingMode::Table`] (a material textured in its base colour alone:
+/// the report at the texture's mean colour, two tables,
+/// [`MaterialShading::base_table`]); otherwise, if
 /// its BRDF has a Lambertian part (checked at normal incidence and 60°) or
 /// a lower envelope holding ≥ 10 % of its albedo ([`LambertianEnvelope`]),
 /// [`ShadingMode::LambertianSplit`]; else path traced.
@@ -239,7 +252,13 @@ pub fn material_shading(
     let distinct: Vec<usize> = (0..brdfs.len()).filter(|&i| first[i] == i).collect();
     let shaded: Vec<(MaterialShading, Option<BandReport>)> = distinct
         .par_iter()
-        .map(|&i| shade_material(&scene.materials[i], &brdfs[i], tolerance, forced_bands))
+        .map(|&i| {
+            let m = &scene.materials[i];
+            match base_textured_shading(m, &scene.textures, tolerance, forced_bands) {
+                Some(shading) => (shading, None),
+                None => shade_material(m, &brdfs[i], tolerance, forced_bands),
+            }
+        })
         .collect();
     first
         .iter()
@@ -250,6 +269,46 @@ pub fn material_shading(
             shaded[k].clone()
         })
         .collect()
+}
+
+/// Table shading of a glTF material whose only texture is its base colour
+/// ([`MaterialShading::base_table`]), when its BRDF at the texture's mean
+/// colour meets `tolerance` (or bands are forced); `None` otherwise (then
+/// [`shade_material`] splits it or path traces it).
+fn base_textured_shading(
+    m: &Material,
+    textures: &[crate::scene::texture::Texture],
+    tolerance: f64,
+    forced_bands: Option<usize>,
+) -> Option<MaterialShading> {
+    let texture = m.base_color_texture.as_ref()?;
+    let other_textures = m.metallic_roughness_texture.is_some()
+        || m.specular_texture.is_some()
+        || m.specular_color_texture.is_some();
+    if other_textures || m.bound_brdf.is_some() {
+        return None;
+    }
+    let with_base = |base: Rgb| {
+        let mut plain = m.clone();
+        plain.base_color_texture = None;
+        plain.base_color = base.extend(m.base_color.w);
+        plain.brdf_at(textures, glam::Vec2::ZERO)
+    };
+    let mean = m.base_color.truncate() * textures[texture.texture as usize].mean().truncate();
+    let report = band_report(&with_base(mean), tolerance);
+    let bands = forced_bands
+        .or(report.chosen)?
+        .clamp(2, crate::hsh::MAX_BANDS);
+    let black = HshBrdfTable::bake_reported(&with_base(Rgb::ZERO), bands, &report);
+    let white = HshBrdfTable::bake_reported(&with_base(Rgb::ONE), bands, &report);
+    Some(MaterialShading {
+        mode: ShadingMode::Table,
+        base_table: Some(Arc::new(white.difference(&black))),
+        table: Some(Arc::new(black)),
+        bands,
+        error: report.error(bands),
+        envelope: None,
+    })
 }
 
 /// [`material_shading`] of one material whose BRDF (at uv 0) is `brdf`, and
@@ -284,6 +343,7 @@ fn shade_material(
                 ShadingMode::PathTraced
             },
             table: None,
+            base_table: None,
             bands: if split { 2 } else { 0 },
             error,
             envelope,
@@ -299,6 +359,7 @@ fn shade_material(
             Some(t) => MaterialShading {
                 mode: ShadingMode::Table,
                 table: Some(t.clone()),
+                base_table: None,
                 bands: t.bands(),
                 error: t.band_report(tolerance).error(t.bands()),
                 envelope: None,
@@ -325,6 +386,7 @@ fn table_shading(
     MaterialShading {
         mode: ShadingMode::Table,
         table: Some(Arc::new(HshBrdfTable::bake_reported(brdf, n, report))),
+        base_table: None,
         bands: n,
         error: report.error(n),
         envelope: None,
