@@ -204,7 +204,7 @@ pub struct RenderOptions {
     /// Irradiance-cache error metric.
     #[arg(long, value_enum, default_value_t = settings::CacheMetric::TabellionLamorlette)]
     pub cache_metric: settings::CacheMetric,
-    /// Radiance cache: force every untextured or base-colour-textured material to N HSH bands (2..=10;
+    /// Radiance cache: force every untextured material (and base-colour-textured metal) to N HSH bands (2..=10;
     /// default: per material, the smallest count within --tolerance).
     #[arg(long, value_name = "N")]
     pub bands: Option<usize>,

@@ -133,7 +133,7 @@ pub struct MaterialShading {
     pub mode: ShadingMode,
     /// Its HSH table (mode `Table` only).
     pub table: Option<Arc<HshBrdfTable>>,
-    /// A material whose only texture is its base colour: the glTF BRDF is
+    /// A metal whose only texture is its base colour: the glTF BRDF is
     /// affine in baseColor b (gltf_pbr.rs), f = f|b=0 + b ⊙ (f|b=1 − f|b=0),
     /// so `table` is the projection of f|b=0 and this one of the
     /// difference, and a texel shades as ⟨λ, table⟩ + b ⊙ ⟨λ, base_table⟩.

@@ -4,8 +4,8 @@
 //! TVCG 2005); the machinery is in [`crate::cache::radiance`].
 //!
 //! Per pixel sample, at a vertex of depth d ∈ {1, 2} whose material is
-//! cached (its BRDF table meets the band tolerance; it is untextured or
-//! textured in its base colour b alone, then f_i = f_i|b=0 + b ⊙ Δf_i):
+//! cached (its BRDF table meets the band tolerance; it is untextured, or a
+//! metal textured in its base colour b alone: f_i = f_i|b=0 + b ⊙ Δf_i):
 //! `L_o = Le + NEE(f_r) + max(0, Σ_i λ_i f_i(wo))` where λ are the
 //! interpolated records gathered at the same depth. The cache holds the
 //! *indirect* incident radiance (gather rays skip the emission of the
@@ -220,8 +220,8 @@ fn is_black(brdf: &crate::brdf::AnyBrdf) -> bool {
 /// Per-material shading modes, tables and band counts: each untextured
 /// material's band report (16 θo nodes) gives the smallest band count within
 /// `tolerance` (or the forced `bands`), baked at that count →
-/// [`ShadingMode::Table`] (a material textured in its base colour alone:
-/// the report at the texture's mean colour, two tables,
+/// [`ShadingMode::Table`] (a metal textured in its base colour alone: the
+/// report at the texture's mean colour, two tables,
 /// [`MaterialShading::base_table`]); otherwise, if
 /// its BRDF has a Lambertian part (checked at normal incidence and 60°) or
 /// a lower envelope holding ≥ 10 % of its albedo ([`LambertianEnvelope`]),
@@ -271,10 +271,11 @@ pub fn material_shading(
         .collect()
 }
 
-/// Table shading of a glTF material whose only texture is its base colour
-/// ([`MaterialShading::base_table`]), when its BRDF at the texture's mean
-/// colour meets `tolerance` (or bands are forced); `None` otherwise (then
-/// [`shade_material`] splits it or path traces it).
+/// Table shading of a glTF material without a Lambertian part whose only
+/// texture is its base colour ([`MaterialShading::base_table`]), when its
+/// BRDF at the texture's mean colour meets `tolerance` (or bands are
+/// forced); `None` otherwise (then [`shade_material`] splits it or path
+/// traces it).
 fn base_textured_shading(
     m: &Material,
     textures: &[crate::scene::texture::Texture],
@@ -295,7 +296,18 @@ fn base_textured_shading(
         plain.brdf_at(textures, glam::Vec2::ZERO)
     };
     let mean = m.base_color.truncate() * textures[texture.texture as usize].mean().truncate();
-    let report = band_report(&with_base(mean), tolerance);
+    // With a Lambertian part (a dielectric) the split already caches the
+    // texel's diffuse light and k continuations sample the rest; measured
+    // as good or better than two tables (README, known issues), so only
+    // materials the split cannot serve (metals) take the tables.
+    let mean_brdf = with_base(mean);
+    let has_lambertian = [glam::Vec3::Z, glam::Vec3::new(0.866, 0.0, 0.5)]
+        .iter()
+        .all(|&wo| lambertian_part(&mean_brdf, wo).is_some());
+    if has_lambertian {
+        return None;
+    }
+    let report = band_report(&mean_brdf, tolerance);
     let bands = forced_bands
         .or(report.chosen)?
         .clamp(2, crate::hsh::MAX_BANDS);
