@@ -972,46 +972,18 @@ fn base_colour_tables_shade_every_texel() {
     }
 }
 
-/// [`glossy_floor_scene`] with the floor's base colour a 2 × 2 checker
-/// texture (orange / blue, repeated 3 × 3): the floor is a Table material
-/// with a base-colour table, and the cache's image agrees with the path
-/// tracer's. A 1024-spp path-traced reference of another seed; the cache
-/// at 64 spp must keep the mean luminance within 2 % and err less than the
-/// path tracer at 64 spp. Measured: cache 1.9e-5, lum ratio 0.9996, path
-/// tracer 1.4e-4; shading every texel at b = 0 instead gives 6.4e-3 and
-/// 0.966 (both checks fail).
-#[test]
-fn base_textured_glossy_floor_is_cached() {
-    use radcache::scene::texture::{Texture, TextureRef, Wrap};
-    let mut scene_desc = scenes::description(scenes::camera_at(Vec3::new(0.0, 1.0, 3.0), 45.0));
-    let orange = glam::Vec4::new(0.9, 0.5, 0.15, 1.0);
-    let blue = glam::Vec4::new(0.15, 0.3, 0.9, 1.0);
-    scene_desc.textures.push(Texture {
-        width: 2,
-        height: 2,
-        texels: vec![orange, blue, blue, orange],
-        wrap_s: Wrap::Repeat,
-        wrap_t: Wrap::Repeat,
-        nearest: true,
-    });
-    scene_desc.materials.push(Material {
-        metallic: 1.0,
-        roughness: 0.5f32.sqrt(),
-        base_color: glam::Vec4::ONE,
-        base_color_texture: Some(TextureRef::with_transform(
-            0,
-            0,
-            glam::Vec2::ZERO,
-            0.0,
-            glam::Vec2::ONE,
-        )),
-        ..scenes::lambert(Vec3::splat(0.9))
-    });
-    scene_desc
-        .materials
+/// [`glossy_floor_scene`] with its floor material `floor` over `textures`
+/// (uv = (x, z)/2 + ½ on the 6 × 6 floor: textures repeat 3 × 3).
+fn textured_floor_scene(
+    floor: Material,
+    textures: Vec<radcache::scene::texture::Texture>,
+) -> Scene {
+    let mut desc = scenes::description(scenes::camera_at(Vec3::new(0.0, 1.0, 3.0), 45.0));
+    desc.textures = textures;
+    desc.materials.push(floor);
+    desc.materials
         .push(scenes::lambert(Vec3::new(0.8, 0.1, 0.1)));
-    // Floor y = 0, |x|, |z| ≤ 3, uv = (x, z)/2 + ½ repeated: 3 × 3 checkers.
-    let mesh = &mut scene_desc.mesh;
+    let mesh = &mut desc.mesh;
     for tri in scenes::quad(0.0, 3.0, true) {
         let base = mesh.positions.len() as u32;
         for p in tri {
@@ -1028,42 +1000,112 @@ fn base_textured_glossy_floor_is_cached() {
         Vec3::new(3.0, 3.0, -1.0),
         Vec3::new(-3.0, 3.0, -1.0),
     );
-    scenes::push_flat(&mut scene_desc.mesh, &[[a, b, c], [a, c, d]], 1);
-    scene_desc.lights.push(PunctualLight::Point {
+    scenes::push_flat(&mut desc.mesh, &[[a, b, c], [a, c, d]], 1);
+    desc.lights.push(PunctualLight::Point {
         position: Vec3::new(0.5, 2.0, 0.5),
         intensity: Rgb::splat(6.0),
     });
-    let scene = Scene::from_description(Path::new("textured-floor"), scene_desc, None);
+    Scene::from_description(Path::new("textured-floor"), desc, None)
+}
+
+/// A 2 × 2 nearest-neighbour texture of `texels` (row-major from uv (0, 0)).
+fn checker(texels: [glam::Vec4; 4]) -> radcache::scene::texture::Texture {
+    radcache::scene::texture::Texture {
+        width: 2,
+        height: 2,
+        texels: texels.to_vec(),
+        wrap_s: radcache::scene::texture::Wrap::Repeat,
+        wrap_t: radcache::scene::texture::Wrap::Repeat,
+        nearest: true,
+    }
+}
+
+/// The cache on a textured floor scene at 48², 64 spp, against a 1024-spp
+/// path-traced reference of another seed: (floor mode, relMSE, lum ratio,
+/// the path tracer's relMSE at 64 spp).
+fn textured_floor_errors(scene: &Scene) -> (ShadingMode, f64, f64, f64) {
     let width = 48;
     let camera = scene.camera(None, width, width).unwrap();
     let mut rs = settings(width, 1024, IntegratorKind::Path);
     rs.seed = 5;
-    let reference = render_with(&scene, &camera, &rs, false).image;
+    let reference = render_with(scene, &camera, &rs, false).image;
     let pt = render_with(
-        &scene,
+        scene,
         &camera,
         &settings(width, 64, IntegratorKind::Path),
         false,
     );
     let pt_err = compare(&pt.image, &reference).unwrap().relmse;
     let s = settings(width, 64, IntegratorKind::RadianceCache);
-    let (rc, report) = render_with_report(&scene, &camera, &s, false);
+    let (rc, report) = render_with_report(scene, &camera, &s, false);
     let report = report.and_then(|r| r.into_radiance()).unwrap();
     let floor = &report.materials[0].1;
-    assert_eq!(floor.mode, ShadingMode::Table, "{floor:?}");
     let m = compare(&rc.image, &reference).unwrap();
     eprintln!(
-        "textured floor at {} bands: cache relMSE {:.3e}, lum ratio {:.4}; path 64 spp {pt_err:.3e}",
-        floor.bands, m.relmse, m.lum_ratio
+        "floor {:?} at {} bands: cache relMSE {:.3e}, lum ratio {:.4}; path 64 spp {pt_err:.3e}",
+        floor.mode, floor.bands, m.relmse, m.lum_ratio
     );
-    assert!(
-        (m.lum_ratio - 1.0).abs() < 0.02,
-        "lum ratio {}",
-        m.lum_ratio
+    (floor.mode, m.relmse, m.lum_ratio, pt_err)
+}
+
+fn texture_ref() -> radcache::scene::texture::TextureRef {
+    radcache::scene::texture::TextureRef::with_transform(
+        0,
+        0,
+        glam::Vec2::ZERO,
+        0.0,
+        glam::Vec2::ONE,
+    )
+}
+
+/// The floor a rough metal (α = 0.5) whose base colour is a checker
+/// (orange / blue): a Table material with a base-colour table, and the
+/// cache agrees with the path tracer: mean luminance within 2 % and less
+/// error than the path tracer at 64 spp. Measured: cache 1.9e-5, lum ratio
+/// 0.9996, path tracer 1.4e-4; shading every texel at b = 0 instead gives
+/// 6.4e-3 and 0.966 (both checks fail).
+#[test]
+fn base_textured_glossy_floor_is_cached() {
+    let orange = glam::Vec4::new(0.9, 0.5, 0.15, 1.0);
+    let blue = glam::Vec4::new(0.15, 0.3, 0.9, 1.0);
+    let floor = Material {
+        metallic: 1.0,
+        roughness: 0.5f32.sqrt(),
+        base_color: glam::Vec4::ONE,
+        base_color_texture: Some(texture_ref()),
+        ..scenes::lambert(Vec3::splat(0.9))
+    };
+    let scene = textured_floor_scene(floor, vec![checker([orange, blue, blue, orange])]);
+    let (mode, relmse, lum_ratio, pt_err) = textured_floor_errors(&scene);
+    assert_eq!(mode, ShadingMode::Table);
+    assert!((lum_ratio - 1.0).abs() < 0.02, "lum ratio {lum_ratio}");
+    assert!(relmse < pt_err, "cache {relmse:.3e} ≥ path {pt_err:.3e}");
+}
+
+/// A metallic-roughness texture whose texel at uv (0, 0) is metal and the
+/// other three dielectric (B = metallic): the material is split (decided
+/// over the texture, not at uv 0), each dielectric hit caches its diffuse
+/// part, each metal hit is path traced. Mean luminance within 2 % of the
+/// path tracer's and less error than it at 64 spp. Measured: cache 3.3e-5,
+/// lum ratio 0.9997, path tracer 2.2e-4; deciding at uv 0 (as before) path
+/// traced the whole floor: 4.1e-5 (the mode check fails).
+#[test]
+fn textured_material_splits_where_a_texel_is_dielectric() {
+    let metal = glam::Vec4::new(0.0, 0.8, 1.0, 1.0);
+    let dielectric = glam::Vec4::new(0.0, 0.8, 0.0, 1.0);
+    let floor = Material {
+        metallic: 1.0,
+        roughness: 1.0,
+        base_color: glam::Vec4::new(0.8, 0.7, 0.5, 1.0),
+        metallic_roughness_texture: Some(texture_ref()),
+        ..scenes::lambert(Vec3::splat(0.9))
+    };
+    let scene = textured_floor_scene(
+        floor,
+        vec![checker([metal, dielectric, dielectric, dielectric])],
     );
-    assert!(
-        m.relmse < pt_err,
-        "cache {:.3e} ≥ path {pt_err:.3e}",
-        m.relmse
-    );
+    let (mode, relmse, lum_ratio, pt_err) = textured_floor_errors(&scene);
+    assert_eq!(mode, ShadingMode::LambertianSplit);
+    assert!((lum_ratio - 1.0).abs() < 0.02, "lum ratio {lum_ratio}");
+    assert!(relmse < pt_err, "cache {relmse:.3e} ≥ path {pt_err:.3e}");
 }

@@ -256,7 +256,7 @@ pub fn material_shading(
             let m = &scene.materials[i];
             match base_textured_shading(m, &scene.textures, tolerance, forced_bands) {
                 Some(shading) => (shading, None),
-                None => shade_material(m, &brdfs[i], tolerance, forced_bands),
+                None => shade_material(m, &scene.textures, &brdfs[i], tolerance, forced_bands),
             }
         })
         .collect();
@@ -328,6 +328,7 @@ fn base_textured_shading(
 /// pilot, [`crate::cache::pilot`]).
 fn shade_material(
     m: &Material,
+    textures: &[crate::scene::texture::Texture],
     brdf: &crate::brdf::AnyBrdf,
     tolerance: f64,
     forced_bands: Option<usize>,
@@ -338,9 +339,22 @@ fn shade_material(
         // f_r = 0 (e.g. an emitter's black base): nothing to cache.
         return (MaterialShading::default(), None);
     }
-    let has_lambertian = [glam::Vec3::Z, glam::Vec3::new(0.866, 0.0, 0.5)]
-        .iter()
-        .all(|&wo| lambertian_part(brdf, wo).is_some());
+    let lambertian_at = |b: &crate::brdf::AnyBrdf| {
+        [glam::Vec3::Z, glam::Vec3::new(0.866, 0.0, 0.5)]
+            .iter()
+            .all(|&wo| lambertian_part(b, wo).is_some())
+    };
+    // A textured material splits if any texel has a Lambertian part (on a
+    // 32 × 32 grid over [0, 1)² in uv): each hit then caches its own texel's
+    // part, or is path traced where it has none (a metal texel).
+    let has_lambertian = if textured {
+        (0..32 * 32).any(|k| {
+            let uv = (glam::Vec2::new((k % 32) as f32, (k / 32) as f32) + 0.5) / 32.0;
+            lambertian_at(&m.brdf_at(textures, uv))
+        })
+    } else {
+        lambertian_at(brdf)
+    };
     // Not cacheable: an analytic Lambertian part, else (untextured) the
     // tabulated lower envelope, else path traced.
     let split_or_path = |error: f64| {
