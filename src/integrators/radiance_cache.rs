@@ -313,6 +313,10 @@ fn base_textured_shading(
         .clamp(2, crate::hsh::MAX_BANDS);
     let black = HshBrdfTable::bake_reported(&with_base(Rgb::ZERO), bands, &report);
     let white = HshBrdfTable::bake_reported(&with_base(Rgb::ONE), bands, &report);
+    if black.is_isotropic() != white.is_isotropic() {
+        // Not expected of the glTF BRDF; no table pair then, not a panic.
+        return None;
+    }
     Some(MaterialShading {
         mode: ShadingMode::Table,
         base_table: Some(Arc::new(white.difference(&black))),
