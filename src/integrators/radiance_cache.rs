@@ -271,6 +271,14 @@ pub fn material_shading(
         .collect()
 }
 
+/// Whether `brdf` has an analytic Lambertian part (checked at normal
+/// incidence and θo = 60°).
+fn has_lambertian_part(brdf: &AnyBrdf) -> bool {
+    [glam::Vec3::Z, glam::Vec3::new(0.866, 0.0, 0.5)]
+        .iter()
+        .all(|&wo| lambertian_part(brdf, wo).is_some())
+}
+
 /// Table shading of a glTF material without a Lambertian part whose only
 /// texture is its base colour ([`MaterialShading::base_table`]), when its
 /// BRDF at the texture's mean colour meets `tolerance` (or bands are
@@ -301,10 +309,7 @@ fn base_textured_shading(
     // as good or better than two tables (README, known issues), so only
     // materials the split cannot serve (metals) take the tables.
     let mean_brdf = with_base(mean);
-    let has_lambertian = [glam::Vec3::Z, glam::Vec3::new(0.866, 0.0, 0.5)]
-        .iter()
-        .all(|&wo| lambertian_part(&mean_brdf, wo).is_some());
-    if has_lambertian {
+    if has_lambertian_part(&mean_brdf) {
         return None;
     }
     let report = band_report(&mean_brdf, tolerance);
@@ -343,21 +348,16 @@ fn shade_material(
         // f_r = 0 (e.g. an emitter's black base): nothing to cache.
         return (MaterialShading::default(), None);
     }
-    let lambertian_at = |b: &crate::brdf::AnyBrdf| {
-        [glam::Vec3::Z, glam::Vec3::new(0.866, 0.0, 0.5)]
-            .iter()
-            .all(|&wo| lambertian_part(b, wo).is_some())
-    };
     // A textured material splits if any texel has a Lambertian part (on a
     // 32 × 32 grid over [0, 1)² in uv): each hit then caches its own texel's
     // part, or is path traced where it has none (a metal texel).
     let has_lambertian = if textured {
         (0..32 * 32).any(|k| {
             let uv = (glam::Vec2::new((k % 32) as f32, (k / 32) as f32) + 0.5) / 32.0;
-            lambertian_at(&m.brdf_at(textures, uv))
+            has_lambertian_part(&m.brdf_at(textures, uv))
         })
     } else {
-        lambertian_at(brdf)
+        has_lambertian_part(brdf)
     };
     // Not cacheable: an analytic Lambertian part, else (untextured) the
     // tabulated lower envelope, else path traced.
