@@ -321,30 +321,13 @@ fn converges_to_path_tracer_on_default_scene() {
 /// A glossy scene: a GGX floor (α = 0.5, cacheable) reflecting a red wall,
 /// lit by a point light and a dim environment.
 fn glossy_floor_scene(alpha: f32) -> Scene {
-    let mut desc = scenes::description(scenes::camera_at(Vec3::new(0.0, 1.0, 3.0), 45.0));
     let conductor = Material {
         metallic: 1.0,
         roughness: alpha.sqrt(),
         base_color: glam::Vec4::new(0.9, 0.9, 0.9, 1.0),
         ..scenes::lambert(Vec3::splat(0.9))
     };
-    desc.materials.push(conductor);
-    desc.materials
-        .push(scenes::lambert(Vec3::new(0.8, 0.1, 0.1)));
-    scenes::push_flat(&mut desc.mesh, &scenes::quad(0.0, 3.0, true), 0);
-    // A red wall at z = −1 facing +z.
-    let (a, b, c, d) = (
-        Vec3::new(-3.0, 0.0, -1.0),
-        Vec3::new(3.0, 0.0, -1.0),
-        Vec3::new(3.0, 3.0, -1.0),
-        Vec3::new(-3.0, 3.0, -1.0),
-    );
-    scenes::push_flat(&mut desc.mesh, &[[a, b, c], [a, c, d]], 1);
-    desc.lights.push(PunctualLight::Point {
-        position: Vec3::new(0.5, 2.0, 0.5),
-        intensity: Rgb::splat(6.0),
-    });
-    Scene::from_description(Path::new("glossy-floor"), desc, None)
+    textured_floor_scene(conductor, Vec::new())
 }
 
 /// Forcing fewer bands on a cacheable glossy floor degrades gracefully: the
@@ -972,7 +955,7 @@ fn base_colour_tables_shade_every_texel() {
     }
 }
 
-/// [`glossy_floor_scene`] with its floor material `floor` over `textures`
+/// The floor (material `floor` over `textures`) of [`glossy_floor_scene`]
 /// (uv = (x, z)/2 + ½ on the 6 × 6 floor: textures repeat 3 × 3).
 fn textured_floor_scene(
     floor: Material,
