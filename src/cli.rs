@@ -221,10 +221,12 @@ pub struct RenderOptions {
     #[arg(long, value_enum, default_value_t = settings::RotationMode::Exact)]
     pub rotation: settings::RotationMode,
     /// Radiance cache: estimates (light sample + BRDF continuation) per camera-path
-    /// vertex the cache does not serve (path-traced materials, specular remainders).
-    #[arg(long, value_name = "K", default_value_t = settings::DEFAULT_RADIANCE_VERTEX_SAMPLES,
-          value_parser = clap::value_parser!(u32).range(1..=64))]
-    pub vertex_samples: u32,
+    /// vertex the cache does not serve (path-traced materials, specular remainders):
+    /// K (1..=64) for every material, or `auto`: k per material from a splitting
+    /// pilot that maximises the pixel variance's efficiency (README: wins where
+    /// pixel variance dominates the error, loses where record noise does).
+    #[arg(long, value_name = "K|auto", default_value = "2")]
+    pub vertex_samples: settings::VertexSamples,
     /// Camera rays per pixel sample that estimate the directly seen emission at
     /// pixels on the edge of an emitting surface (an area light's border); 1 turns
     /// it off. Any integrator.

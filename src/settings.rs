@@ -83,6 +83,47 @@ pub const DEFAULT_RADIANCE_TOLERANCE: f64 = 0.10;
 /// has the lowest error × time or within 15 % of it on each; k = 4 wins on
 /// the two sphere scenes and loses 20–90 % on the others.
 pub const DEFAULT_RADIANCE_VERTEX_SAMPLES: u32 = 2;
+/// Largest per-material k the splitting pilot may choose
+/// (`cache::splitting`): beyond it the 1/k variance term is small next to
+/// the camera sample's own on every scene measured.
+pub const MAX_RADIANCE_VERTEX_SAMPLES: u32 = 16;
+
+/// Estimates per camera-path vertex the radiance cache does not serve
+/// (integrators/radiance_cache.rs, "Vertex splitting").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VertexSamples {
+    /// Per material, from the splitting pilot (`cache::splitting`).
+    Auto,
+    /// The same k for every material.
+    Fixed(u32),
+}
+
+impl VertexSamples {
+    /// The fixed k, or [`DEFAULT_RADIANCE_VERTEX_SAMPLES`] for `Auto` (the
+    /// band pilot's k, and the k of materials the splitting pilot saw too
+    /// rarely to measure).
+    pub fn fixed_or_default(self) -> u32 {
+        match self {
+            VertexSamples::Auto => DEFAULT_RADIANCE_VERTEX_SAMPLES,
+            VertexSamples::Fixed(k) => k,
+        }
+    }
+}
+
+impl std::str::FromStr for VertexSamples {
+    type Err = String;
+    fn from_str(s: &str) -> Result<VertexSamples, String> {
+        if s == "auto" {
+            return Ok(VertexSamples::Auto);
+        }
+        match s.parse::<u32>() {
+            Ok(k) if (1..=64).contains(&k) => Ok(VertexSamples::Fixed(k)),
+            _ => Err(format!(
+                "expected `auto` or an integer in 1..=64, got `{s}`"
+            )),
+        }
+    }
+}
 /// Emission rays per pixel sample at emitter-edge pixels (README, "Emitter
 /// edges": measured error × time on the default scene).
 pub const DEFAULT_EMITTER_SAMPLES: u32 = 8;
@@ -122,7 +163,7 @@ pub struct RadianceSettings {
     pub probes: u32,
     pub rotation: RotationMode,
     /// Estimates per camera-path vertex the cache does not serve.
-    pub vertex_samples: u32,
+    pub vertex_samples: VertexSamples,
     /// α_max of the interpolation metric (the irradiance cache's is
     /// `CacheSettings::max_angle_degrees`).
     pub max_angle_degrees: f32,
@@ -140,7 +181,7 @@ impl Default for RadianceSettings {
             bands: None,
             probes: DEFAULT_RADIANCE_PROBES,
             rotation: RotationMode::Exact,
-            vertex_samples: DEFAULT_RADIANCE_VERTEX_SAMPLES,
+            vertex_samples: VertexSamples::Fixed(DEFAULT_RADIANCE_VERTEX_SAMPLES),
             max_angle_degrees: DEFAULT_RADIANCE_MAX_ANGLE_DEGREES,
             pilot: true,
         }

@@ -22,7 +22,9 @@ use radcache::integrators::{render_with, render_with_report, IntegratorKind};
 use radcache::math::Frame;
 use radcache::scene::description::{Material, PunctualLight};
 use radcache::scene::{Scene, SceneOptions};
-use radcache::settings::{CacheSettings, RadianceSettings, RenderSettings, RotationMode};
+use radcache::settings::{
+    CacheSettings, RadianceSettings, RenderSettings, RotationMode, VertexSamples,
+};
 use radcache::stats::Counters;
 
 const N2: usize = 36; // 6 bands
@@ -406,7 +408,7 @@ fn non_cacheable_material_falls_back_to_path_tracing() {
         false,
     );
     let mut s = settings(32, 16, IntegratorKind::RadianceCache);
-    s.radiance.vertex_samples = 1;
+    s.radiance.vertex_samples = VertexSamples::Fixed(1);
     let (rc, report) = render_with_report(&scene, &camera, &s, false);
     let report = report.and_then(|r| r.into_radiance()).unwrap();
     assert_eq!(report.cache.records.len(), 0);
@@ -435,7 +437,7 @@ fn vertex_splitting_is_unbiased_and_lowers_the_error() {
     let mut errors = Vec::new();
     for k in [1u32, 4] {
         let mut s = settings(32, 16, IntegratorKind::RadianceCache);
-        s.radiance.vertex_samples = k;
+        s.radiance.vertex_samples = VertexSamples::Fixed(k);
         let out = render_with(&scene, &camera, &s, false);
         let m = compare(&out.image, &reference).unwrap();
         eprintln!(
@@ -455,15 +457,70 @@ fn vertex_splitting_is_unbiased_and_lowers_the_error() {
     );
 }
 
+/// The splitting pilot (`--vertex-samples auto`) on [`sharp_scene`], where
+/// nothing is cached and all of the error is pixel variance (the case its
+/// model describes exactly, `cache::splitting`): against a 1024-spp
+/// path-traced reference of another seed at 16 spp, it is unbiased (mean
+/// luminance within 1 %, as for fixed k above) and its error × rays (every
+/// ray of the render, the pilot's included) is within 1.5× of the best
+/// fixed k in 1, 2, 4, 8, 16. Measured: auto chose k = 16, 2.59e1; fixed k
+/// 2.08e1 / 5.75e1 / 3.33e1 / 2.86e1 / 2.58e1 — the sharp lobe's rare light
+/// paths make single 16-spp runs noisy (k = 2 errs more than k = 1), so
+/// the bound separates a choice near the flat optimum from the worst one
+/// (2.8× the best), not finer.
+#[test]
+fn splitting_pilot_is_as_efficient_as_the_best_fixed_k() {
+    let scene = sharp_scene();
+    let camera = scene.camera(None, 32, 32).unwrap();
+    let mut rs = settings(32, 1024, IntegratorKind::Path);
+    rs.seed = 99;
+    let reference = render_with(&scene, &camera, &rs, false).image;
+    let cost = |k: VertexSamples| {
+        let mut s = settings(32, 16, IntegratorKind::RadianceCache);
+        s.radiance.vertex_samples = k;
+        let (out, report) = render_with_report(&scene, &camera, &s, false);
+        let report = report.and_then(|r| r.into_radiance()).unwrap();
+        let m = compare(&out.image, &reference).unwrap();
+        let rays = (out.counters.rays + out.counters.shadow_rays) as f64;
+        let chosen = report.materials[0].1.vertex_samples;
+        eprintln!(
+            "{k:?}: k {chosen}, relMSE {:.3e}, {rays} rays, error × rays {:.3e}, lum {:.4}",
+            m.relmse,
+            m.relmse * rays,
+            m.lum_ratio
+        );
+        (m.relmse * rays, m.lum_ratio, chosen)
+    };
+    let (auto, lum, chosen) = cost(VertexSamples::Auto);
+    assert!(
+        (lum - 1.0).abs() < 0.01,
+        "auto: mean luminance off by {}",
+        lum - 1.0
+    );
+    let best = [1u32, 2, 4, 8, 16]
+        .iter()
+        .map(|&k| cost(VertexSamples::Fixed(k)).0)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        auto <= 1.5 * best,
+        "auto (k = {chosen}): error × rays {auto:.3e}, best fixed k {best:.3e}"
+    );
+}
+
 /// Same seed, 1 and 2 threads: bit-identical images, records and counters,
-/// with either rotation mode.
+/// with either rotation mode and with the splitting pilot.
 #[test]
 fn same_seed_same_image_for_any_thread_count() {
     let scene = glossy_floor_scene(0.5);
     let camera = scene.camera(None, 40, 40).unwrap();
-    for rotation in [RotationMode::Exact, RotationMode::Gradient] {
+    for (rotation, split) in [
+        (RotationMode::Exact, VertexSamples::Fixed(2)),
+        (RotationMode::Gradient, VertexSamples::Fixed(2)),
+        (RotationMode::Exact, VertexSamples::Auto),
+    ] {
         let mut s = settings(40, 4, IntegratorKind::RadianceCache);
         s.radiance.rotation = rotation;
+        s.radiance.vertex_samples = split;
         let mut outputs = Vec::new();
         for threads in [1usize, 2] {
             s.threads = Some(threads);
@@ -477,7 +534,7 @@ fn same_seed_same_image_for_any_thread_count() {
             ));
         }
         assert!(!outputs[0].2.is_empty());
-        assert_eq!(outputs[0], outputs[1], "{rotation:?}");
+        assert_eq!(outputs[0], outputs[1], "{rotation:?}, {split:?}");
     }
 }
 
@@ -614,7 +671,7 @@ fn envelope_split_serves_a_glossy_conductor() {
     );
     let pt_m = compare(&pt.image, &reference).unwrap();
     let mut s = settings(width, 16, IntegratorKind::RadianceCache);
-    s.radiance.vertex_samples = 1;
+    s.radiance.vertex_samples = VertexSamples::Fixed(1);
     let (rc, report) = render_with_report(&scene, &camera, &s, false);
     let report = report.and_then(|r| r.into_radiance()).unwrap();
     let floor = &report.materials[0].1;
@@ -816,7 +873,7 @@ fn pilot_caches_where_it_measured_a_gain() {
                 rr_depth: s.rr_depth,
             },
             strata: (rc.gather_theta as usize, rc.gather_phi as usize),
-            vertex_samples: rc.vertex_samples,
+            vertex_samples: rc.vertex_samples.fixed_or_default(),
         };
         let estimates = run_pilot(&ctx, &materials, &candidates, &mut Counters::default());
         let index = scene.materials.iter().position(|m| m.name == name).unwrap();

@@ -75,6 +75,7 @@ pub mod pilot;
 pub mod radiance;
 pub mod radiance_gather;
 pub mod record;
+pub mod splitting;
 pub mod weights;
 
 use std::sync::atomic::{AtomicU64, Ordering};

@@ -57,6 +57,7 @@ use crate::cache::radiance::{
     RadianceCache, RadianceFillReport, RadianceLookupCounters, ShadingMode,
 };
 use crate::cache::radiance_gather::BoundaryTables;
+use crate::cache::splitting::{choose_vertex_samples, SplitEstimate, SplittingReport};
 use crate::cache::Metric;
 use crate::camera::PerspectiveCamera;
 use crate::color::Rgb;
@@ -65,7 +66,7 @@ use crate::math::Sampler;
 use crate::render::{render, RenderOutput};
 use crate::scene::description::Material;
 use crate::scene::Scene;
-use crate::settings::RenderSettings;
+use crate::settings::{RenderSettings, VertexSamples};
 use crate::stats::Counters;
 
 /// Final-pass integrator reading a filled cache.
@@ -76,8 +77,9 @@ pub struct RadianceCacheIntegrator<'a> {
     pub params: PathParams,
     pub counters: &'a RadianceLookupCounters,
     /// Estimates k per camera-path vertex whose BRDF (or remainder) the
-    /// cache does not serve (module doc, "Vertex splitting"); 1: no split.
-    pub vertex_samples: u32,
+    /// cache does not serve, per material (module doc, "Vertex splitting");
+    /// 1: no split.
+    pub vertex_samples: &'a [u32],
 }
 
 impl Integrator for RadianceCacheIntegrator<'_> {
@@ -90,7 +92,7 @@ impl Integrator for RadianceCacheIntegrator<'_> {
 impl RadianceCacheIntegrator<'_> {
     /// The split hook: the cached part of vertex `v` (None: path traced),
     /// plus, at the camera vertex, k − 1 extra estimates of what is path
-    /// traced there.
+    /// traced there (k of its material).
     fn vertex(
         &self,
         scene: &Scene,
@@ -98,18 +100,41 @@ impl RadianceCacheIntegrator<'_> {
         sampler: &mut Sampler,
         counters: &mut Counters,
     ) -> Option<Split> {
+        let k = self.vertex_samples[v.hit.material as usize];
+        if k <= 1 {
+            return self.cached(scene, v);
+        }
+        self.split_vertex(scene, v, k - 1, true, sampler, counters, |_, _| {})
+    }
+
+    /// The cached part of the camera vertex `v` plus `extras` extra
+    /// estimates of what is path traced there, averaged with the vertex's
+    /// own (`own`: weight 1/(extras + 1)) or without it (weight 0: the path
+    /// ends; the splitting pilot's separable form). `extra_estimate(e,
+    /// rays)` sees each extra estimate and the rays it took.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn split_vertex(
+        &self,
+        scene: &Scene,
+        v: &Vertex,
+        extras: u32,
+        own: bool,
+        sampler: &mut Sampler,
+        counters: &mut Counters,
+        mut extra_estimate: impl FnMut(Rgb, u64),
+    ) -> Option<Split> {
         let cached = self.cached(scene, v);
         let exact = cached.as_ref().is_some_and(|s| s.exact);
-        if v.depth != 1 || self.vertex_samples <= 1 || exact {
+        if v.depth != 1 || extras == 0 || exact {
             return cached;
         }
-        let k = self.vertex_samples;
         let mut split = cached.unwrap_or(Split::cached(Rgb::ZERO, Rgb::ZERO, false));
         let mut extra = Rgb::ZERO;
-        for _ in 1..k {
+        for _ in 0..extras {
+            let rays = counters.rays + counters.shadow_rays;
             let u_light = sampler.next_4d();
             let u_brdf = sampler.next_4d();
-            extra += direct_light(
+            let mut estimate = direct_light(
                 scene,
                 v.hit,
                 &v.frame,
@@ -124,19 +149,21 @@ impl RadianceCacheIntegrator<'_> {
                 continue_path(self.params, v, u_brdf, Some(&split), Rgb::ONE, counters)
             {
                 let hook = |v: &Vertex, _: &mut Sampler, _: &mut Counters| self.cached(scene, v);
-                extra += trace_path(scene, self.params, ray, state, sampler, counters, hook).0;
+                estimate += trace_path(scene, self.params, ray, state, sampler, counters, hook).0;
             }
+            extra_estimate(estimate, counters.rays + counters.shadow_rays - rays);
+            extra += estimate;
         }
-        let w = 1.0 / k as f32;
+        let w = 1.0 / if own { extras + 1 } else { extras } as f32;
         split.radiance += extra * w;
-        split.weight = w;
+        split.weight = if own { w } else { 0.0 };
         Some(split)
     }
 
     /// The cached part of vertex `v`: a Table material's shaded records, a
     /// Lambertian-split material's Lambertian part; `None` when the vertex
     /// is path traced (mode, depth > 2 or a cache miss).
-    fn cached(&self, scene: &Scene, v: &Vertex) -> Option<Split> {
+    pub(crate) fn cached(&self, scene: &Scene, v: &Vertex) -> Option<Split> {
         if v.depth > 2 {
             return None;
         }
@@ -437,6 +464,8 @@ pub struct RadianceCacheReport {
     pub bake_seconds: f64,
     pub pilot_seconds: f64,
     pub overture_seconds: f64,
+    /// The splitting pilot's (`cache::splitting`).
+    pub split_seconds: f64,
     pub final_seconds: f64,
 }
 
@@ -454,6 +483,11 @@ pub struct MaterialShadingSummary {
     /// The band pilot's measurement (candidates with pilot sites only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pilot: Option<PilotEstimate>,
+    /// Estimates per camera vertex the cache does not serve (k).
+    pub vertex_samples: u32,
+    /// The splitting pilot's measurement (materials it saw split).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub splitting: Option<SplitEstimate>,
 }
 
 impl RadianceCacheReport {
@@ -496,6 +530,7 @@ impl RadianceCacheReport {
             "seconds_bake": self.bake_seconds,
             "seconds_pilot": self.pilot_seconds,
             "seconds_overture": self.overture_seconds,
+            "seconds_split_pilot": self.split_seconds,
             "seconds_final_pass": self.final_seconds,
             "neighbour_clamped": self.fill.neighbour_clamped,
             "gradient_limited": self.fill.gradient_limited,
@@ -544,7 +579,7 @@ pub fn render_radiance_cache(
             settings,
             params,
             strata: (gather_theta, gather_phi),
-            vertex_samples: rc.vertex_samples,
+            vertex_samples: rc.vertex_samples.fixed_or_default(),
         };
         let estimates = run_pilot(&ctx, &materials, &candidates, &mut pilot_counters);
         let brdf = |i: usize| scene.materials[i].brdf_at(&scene.textures, glam::Vec2::ZERO);
@@ -588,7 +623,8 @@ pub fn render_radiance_cache(
     let overture_seconds = start.elapsed().as_secs_f64();
     let c = &settings.cache;
     let counters = RadianceLookupCounters::default();
-    let integrator = RadianceCacheIntegrator {
+    let fixed = vec![rc.vertex_samples.fixed_or_default(); materials.len()];
+    let mut integrator = RadianceCacheIntegrator {
         cache: &cache,
         materials: &materials,
         metric: Metric::new(
@@ -598,23 +634,53 @@ pub fn render_radiance_cache(
         ),
         params,
         counters: &counters,
-        vertex_samples: rc.vertex_samples,
+        vertex_samples: &fixed,
     };
+    // The splitting pilot (`--vertex-samples auto`): k per material.
+    let start = Instant::now();
+    let mut split_counters = Counters::default();
+    let splitting = match rc.vertex_samples {
+        VertexSamples::Auto => {
+            let spent = |c: &Counters| c.rays + c.shadow_rays;
+            let fixed_rays = spent(&fill.counters) + spent(&pilot_counters);
+            // Its lookups are not the final pass's (stats).
+            let pilot_lookups = RadianceLookupCounters::default();
+            let pilot = RadianceCacheIntegrator {
+                counters: &pilot_lookups,
+                ..integrator
+            };
+            choose_vertex_samples(
+                &pilot,
+                scene,
+                camera,
+                settings,
+                fixed_rays,
+                &mut split_counters,
+            )
+        }
+        VertexSamples::Fixed(_) => SplittingReport::default(),
+    };
+    if !splitting.vertex_samples.is_empty() {
+        integrator.vertex_samples = &splitting.vertex_samples;
+    }
+    let split_seconds = start.elapsed().as_secs_f64();
     let mut out = render(scene, camera, settings, &integrator, show_progress);
     let final_seconds = out.seconds;
-    out.seconds += bake_seconds + pilot_seconds + overture_seconds;
+    out.seconds += bake_seconds + pilot_seconds + overture_seconds + split_seconds;
     let mut overture = fill.counters;
     overture.samples = 0;
     overture.camera_rays = 0;
     out.counters.merge(&overture);
     out.counters.merge(&pilot_counters);
+    out.counters.merge(&split_counters);
     let report = RadianceCacheReport {
         materials: scene
             .materials
             .iter()
             .zip(&materials)
             .zip(pilot)
-            .map(|((m, s), pilot)| {
+            .enumerate()
+            .map(|(i, ((m, s), pilot))| {
                 (
                     m.name.clone(),
                     MaterialShadingSummary {
@@ -623,6 +689,8 @@ pub fn render_radiance_cache(
                         projection_error: s.error,
                         envelope_albedo_fraction: s.envelope.as_ref().map(|e| e.albedo_fraction),
                         pilot,
+                        vertex_samples: integrator.vertex_samples[i],
+                        splitting: splitting.estimates.get(i).cloned().flatten(),
                     },
                 )
             })
@@ -635,6 +703,7 @@ pub fn render_radiance_cache(
         bake_seconds,
         pilot_seconds,
         overture_seconds,
+        split_seconds,
         final_seconds,
         cache,
     };

@@ -1,0 +1,476 @@
+//! The splitting pilot: the radiance cache's per-material vertex splitting
+//! factor k (integrators/radiance_cache.rs, "Vertex splitting"), chosen for
+//! the render's efficiency from a short pilot of the final pass.
+//!
+//! # Model
+//! A camera sample whose first vertex (material m) is split into k
+//! estimates (light sample + BRDF continuation of what the cache does not
+//! serve) has variance `V_A + V_B / k` and costs `c_0 + k c_B` rays (Arvo &
+//! Kirk 1990, §3): V_B is the variance of one estimate at a fixed vertex,
+//! V_A that of everything else (the pixel position, the vertex, its cached
+//! part, the estimates' conditional mean). Summed over the image with the
+//! relMSE's weights, the render's error × cost is
+//! `V(k) · T(k)`, `V = V_O + Σ_m (V_A,m + V_B,m / k_m)`,
+//! `T = T_fixed + C_O + Σ_m (c_0,m + k_m c_B,m)` (O: samples whose camera
+//! vertex is not split; T_fixed: the overture's and band pilot's rays per
+//! final sample). Its stationary point in each k_m is
+//! `k_m = √(V_B,m · T / (V · c_B,m))`, solved by fixed-point iteration
+//! (for one material and T_fixed = 0 it is Arvo and Kirk's
+//! `√(V_B c_0 / (V_A c_B))`). This is the efficiency-aware splitting factor
+//! of EARS (Rath et al., SIGGRAPH 2022) restricted to the camera vertex and
+//! indexed by material instead of a spatial tree. Costs are ray counts, not
+//! seconds, so the choice is the same on any machine and thread count.
+//!
+//! # Estimates
+//! Pilot pixels on a [`PILOT_STRIDE`]-pixel grid, two independent
+//! replicates of the final pass's spp each (own sampler domain). A split
+//! camera vertex traces two extra estimates e_1, e_2 and drops its own
+//! (weight 0), so a sample is `A + (e_1 + e_2) / 2`. The final pass's
+//! samples are stratified (`math::sampler`), which shrinks the variance of
+//! a pixel's mean far below 1/n of a sample's for the pixel jitter and the
+//! first light sample, and less for a deep continuation; per-sample
+//! spreads measured that way put the rest at 4× what roughness_spheres'
+//! 64-spp image shows. So both terms are read off means of n = spp
+//! stratified samples, as the final pass takes them:
+//! - V_B,m = `n E[D_m²] / 2`, D_m the replicate's mean over its samples at
+//!   m of e_1 − e_2 (zero-mean, since e_1 and e_2 are exchangeable:
+//!   Var(ē_1) − Var((ē_1 + ē_2)/2) = E[(ē_1 − ē_2)²] / 4 for the mean
+//!   estimates at k = 1 and 2);
+//! - the whole estimate's, `n |X̄_1 − X̄_2|² / 2` per pixel (X̄ the
+//!   replicates' means); `V_O + Σ V_A,m` is it less Σ V_B,m / 2.
+//!
+//! The extras' rays give c_B, the rest c_0. Each channel is weighted by
+//! 1 / (m² + 0.01), m the pilot pixel's mean over both replicates (the
+//! relMSE of `radcache compare`). Sums are reduced in pixel order:
+//! deterministic. Materials split at fewer than [`MIN_SPLIT_PIXELS`] pilot
+//! pixels keep the default k.
+//!
+//! # Limitation: the error k does not change
+//! The model's V is the pixel variance of a fixed cache. The records' own
+//! noise and interpolation bias are not in it, so where they dominate the
+//! image's error the pilot splits more than pays: measured (README, known
+//! issues) it wins on roughness_spheres and metal_rough_spheres, whose error
+//! is nearly all pixel variance (the pilot's V at k = 2 predicts 3.1e-4 of
+//! roughness_spheres' measured 3.3e-4), and loses on the default scene
+//! (there 3.6e-5 of 1.45e-4). Hence `--vertex-samples auto` is opt-in.
+
+use glam::Vec2;
+use rayon::prelude::*;
+
+use crate::camera::PerspectiveCamera;
+use crate::color::Rgb;
+use crate::integrators::path::{trace_camera, Vertex};
+use crate::integrators::radiance_cache::RadianceCacheIntegrator;
+use crate::math::Sampler;
+use crate::scene::Scene;
+use crate::settings::{
+    RenderSettings, DEFAULT_RADIANCE_VERTEX_SAMPLES, MAX_RADIANCE_VERTEX_SAMPLES,
+};
+use crate::stats::Counters;
+
+/// Sampler domain of the splitting pilot's camera samples (a pixel's
+/// replicate r takes sample indices r·spp .. (r + 1)·spp).
+pub const DOMAIN_SPLIT_PILOT: u32 = 0x7370_6c74;
+/// Pixel stride of the pilot grid: 1/64 of the pixels, each with two
+/// replicates at the final spp, so the pilot costs ≈ 1/32 of a k = 2 final
+/// pass.
+pub const PILOT_STRIDE: usize = 8;
+/// Pilot pixels a material needs for its own k: V_B,m is a sum of two
+/// |D|² terms per pixel, whose relative error falls like 1/√(2 pixels);
+/// with fewer than 4 (±50 % in V_B, ±25 % in k) the material keeps the
+/// default k — it then covers about 256 pixels or fewer, too few to matter.
+pub const MIN_SPLIT_PIXELS: u64 = 4;
+/// The relMSE's ε (`compare::RELMSE_EPSILON`).
+const EPSILON: f64 = crate::compare::RELMSE_EPSILON;
+
+/// What the pilot measured for one material (per pilot sample, summed over
+/// the image's pilot samples and divided by their count).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct SplitEstimate {
+    /// Pilot pixels and samples whose camera vertex had this material and
+    /// was split.
+    pub pixels: u64,
+    pub samples: u64,
+    /// V_B: relative variance of one estimate at a fixed vertex.
+    pub estimate_variance: f64,
+    /// c_B: rays per estimate.
+    pub estimate_rays: f64,
+    /// c_0: rays of the rest of the camera sample.
+    pub sample_rays: f64,
+    /// The chosen k.
+    pub vertex_samples: u32,
+}
+
+/// The pilot's choice: k per material, and what it measured.
+#[derive(Clone, Debug, Default)]
+pub struct SplittingReport {
+    pub vertex_samples: Vec<u32>,
+    pub estimates: Vec<Option<SplitEstimate>>,
+}
+
+/// One material's sums over a pilot pixel's samples split there: samples,
+/// Σ (e_1 − e_2) per replicate, the extras' rays and the rest's.
+#[derive(Clone, Copy)]
+struct PixelTerm {
+    material: u32,
+    samples: u64,
+    differences: [Rgb; 2],
+    extra_rays: u64,
+    rest_rays: u64,
+}
+
+/// A pilot pixel: each replicate's radiance sum, its split materials, and
+/// the unsplit samples' rays; `None` if a sample was not finite.
+struct PilotPixel {
+    sums: [Rgb; 2],
+    terms: Vec<PixelTerm>,
+    samples: u64,
+    unsplit_rays: u64,
+}
+
+/// Relative squared norm Σ_c x_c² w_c / 3.
+fn relative(x: Rgb, w: [f64; 3]) -> f64 {
+    let x = x.to_array();
+    (0..3).map(|c| f64::from(x[c]).powi(2) * w[c]).sum::<f64>() / 3.0
+}
+
+/// Per-material k for `integrator` (whose own `vertex_samples` are not
+/// used): the pilot of the module doc. `fixed_rays`: the rays already spent
+/// (overture, band pilot), part of T. The pilot's rays go into `counters`.
+pub fn choose_vertex_samples(
+    integrator: &RadianceCacheIntegrator,
+    scene: &Scene,
+    camera: &PerspectiveCamera,
+    settings: &RenderSettings,
+    fixed_rays: u64,
+    counters: &mut Counters,
+) -> SplittingReport {
+    let (w, h) = (settings.width, settings.height);
+    let pixels: Vec<(usize, usize)> = (0..h)
+        .step_by(PILOT_STRIDE)
+        .flat_map(|y| (0..w).step_by(PILOT_STRIDE).map(move |x| (x, y)))
+        .collect();
+    let spp = settings.spp.max(2);
+    let traced: Vec<(Option<PilotPixel>, Counters)> = pixels
+        .par_iter()
+        .map(|&(x, y)| {
+            let mut c = Counters::default();
+            let pixel_index = (y * w + x) as u32;
+            let mut pixel = PilotPixel {
+                sums: [Rgb::ZERO; 2],
+                terms: Vec::new(),
+                samples: 0,
+                unsplit_rays: 0,
+            };
+            for s in 0..2 * spp {
+                let replicate = (s / spp) as usize;
+                let mut sampler = Sampler::new(settings.seed, DOMAIN_SPLIT_PILOT, pixel_index, s);
+                let jitter = sampler.next_2d();
+                let ray = camera.generate_ray(Vec2::new(x as f32, y as f32) + jitter);
+                let rays = c.rays + c.shadow_rays;
+                let mut extras = [Rgb::ZERO; 2];
+                let (mut n, mut extra_rays, mut material) = (0, 0, None);
+                let hook = |v: &Vertex, s: &mut Sampler, c: &mut Counters| {
+                    let split = integrator.split_vertex(scene, v, 2, false, s, c, |e, r| {
+                        extras[n.min(1)] = e;
+                        n += 1;
+                        extra_rays += r;
+                    });
+                    if v.depth == 1 && n > 0 {
+                        material = Some(v.hit.material);
+                    }
+                    split
+                };
+                let radiance =
+                    trace_camera(scene, integrator.params, ray, &mut sampler, &mut c, hook);
+                if !radiance.is_finite() {
+                    return (None, c);
+                }
+                let rays = c.rays + c.shadow_rays - rays;
+                pixel.sums[replicate] += radiance;
+                pixel.samples += 1;
+                let Some(m) = material else {
+                    pixel.unsplit_rays += rays;
+                    continue;
+                };
+                let k = match pixel.terms.iter().position(|t| t.material == m) {
+                    Some(k) => k,
+                    None => {
+                        pixel.terms.push(PixelTerm {
+                            material: m,
+                            samples: 0,
+                            differences: [Rgb::ZERO; 2],
+                            extra_rays: 0,
+                            rest_rays: 0,
+                        });
+                        pixel.terms.len() - 1
+                    }
+                };
+                let t = &mut pixel.terms[k];
+                t.samples += 1;
+                t.differences[replicate] += extras[0] - extras[1];
+                t.extra_rays += extra_rays;
+                t.rest_rays += rays - extra_rays;
+            }
+            (Some(pixel), c)
+        })
+        .collect();
+
+    // Per-material sums of V_B and the rays (index m; the unsplit samples'
+    // rays in the last slot) and the replicates' variance, per sample.
+    let n_materials = scene.materials.len();
+    #[derive(Clone, Copy, Default)]
+    struct Sums {
+        pixels: u64,
+        samples: u64,
+        v_b: f64,
+        c_b: f64,
+        c_0: f64,
+    }
+    let mut sums = vec![Sums::default(); n_materials + 1];
+    let mut v_total = 0.0f64;
+    let mut count = 0u64;
+    let n = f64::from(spp);
+    for (pixel, c) in &traced {
+        counters.merge(c);
+        let Some(pixel) = pixel else { continue };
+        let means = pixel.sums.map(|s| s / spp as f32);
+        let mean = ((means[0] + means[1]) * 0.5).to_array();
+        let weight = std::array::from_fn(|c| 1.0 / (f64::from(mean[c]).powi(2) + EPSILON));
+        // n |X̄_1 − X̄_2|² / 2 per sample, for each of the pixel's 2n samples.
+        v_total += 2.0 * n * n * relative(means[0] - means[1], weight) / 2.0;
+        count += pixel.samples;
+        sums[n_materials].samples += pixel.samples;
+        sums[n_materials].c_0 += pixel.unsplit_rays as f64;
+        for t in &pixel.terms {
+            let sum = &mut sums[t.material as usize];
+            // V_B,m of the n-sample mean, n E[D_m²] / 2 with D_m the mean
+            // over a replicate of e_1 − e_2 at m (zero-mean: e_1 and e_2 are
+            // exchangeable), as the final pass's stratified samples see it;
+            // per sample, for each of the pixel's 2n samples: n² Σ_r |D_r|² / 2.
+            for d in t.differences {
+                sum.v_b += n * n * relative(d / spp as f32, weight) / 2.0;
+            }
+            sum.samples += t.samples;
+            sum.c_b += t.extra_rays as f64 / 2.0;
+            sum.c_0 += t.rest_rays as f64;
+            sum.pixels += 1;
+            sums[n_materials].samples -= t.samples;
+        }
+    }
+    let count = count.max(1) as f64;
+    let default_k = DEFAULT_RADIANCE_VERTEX_SAMPLES;
+    let mut estimates: Vec<Option<SplitEstimate>> = sums[..n_materials]
+        .iter()
+        .map(|s| {
+            (s.samples > 0).then(|| SplitEstimate {
+                pixels: s.pixels,
+                samples: s.samples,
+                estimate_variance: s.v_b / count,
+                estimate_rays: s.c_b / count,
+                sample_rays: s.c_0 / count,
+                vertex_samples: default_k,
+            })
+        })
+        .collect();
+    let final_samples = (w * h) as f64 * f64::from(settings.spp.max(1));
+    let fixed = fixed_rays as f64 / final_samples + sums[n_materials].c_0 / count;
+    let split_variance: f64 = estimates
+        .iter()
+        .flatten()
+        .map(|e| e.estimate_variance)
+        .sum();
+    // What k does not change; kept positive so that k stays finite.
+    let rest = (v_total / count - split_variance / 2.0).max(1e-3 * split_variance);
+    let terms: Vec<Option<SplitTerm>> = estimates
+        .iter()
+        .map(|e| {
+            e.as_ref().map(|e| SplitTerm {
+                variance: e.estimate_variance,
+                rays: e.estimate_rays,
+                rest_rays: e.sample_rays,
+                free: e.pixels >= MIN_SPLIT_PIXELS,
+            })
+        })
+        .collect();
+    let vertex_samples = optimal_vertex_samples(&terms, rest, fixed, default_k);
+    for (e, &k) in estimates.iter_mut().zip(&vertex_samples) {
+        if let Some(e) = e {
+            e.vertex_samples = k;
+        }
+    }
+    SplittingReport {
+        vertex_samples,
+        estimates,
+    }
+}
+
+/// One material's part of the efficiency model (module doc, per camera
+/// sample of the image): V_B,m, c_B,m, c_0,m, and whether its k is chosen
+/// (else it stays at the default).
+#[derive(Clone, Copy, Debug)]
+pub struct SplitTerm {
+    pub variance: f64,
+    pub rays: f64,
+    pub rest_rays: f64,
+    pub free: bool,
+}
+
+/// `V(k) · T(k)` of the module doc, `V = rest + Σ V_B,m / k_m`,
+/// `T = fixed + Σ (c_0,m + k_m c_B,m)`.
+pub fn efficiency_cost(terms: &[Option<SplitTerm>], k: &[f64], rest: f64, fixed: f64) -> f64 {
+    let (mut v, mut t) = (rest, fixed);
+    for (e, &k) in terms.iter().zip(k) {
+        if let Some(e) = e {
+            v += e.variance / k;
+            t += e.rest_rays + k * e.rays;
+        }
+    }
+    v * t
+}
+
+/// The integer k_m in 1..=K_max minimising [`efficiency_cost`] over the
+/// free materials: the fixed point of `k_m = √(V_B,m T / (V c_B,m))` over
+/// real k, then each k_m rounded down or up, whichever costs less (two
+/// coordinate sweeps). Free materials with V_B = 0 take k = 1 (splitting
+/// only costs); the others keep `default_k`.
+pub fn optimal_vertex_samples(
+    terms: &[Option<SplitTerm>],
+    rest: f64,
+    fixed: f64,
+    default_k: u32,
+) -> Vec<u32> {
+    let max_k = f64::from(MAX_RADIANCE_VERTEX_SAMPLES);
+    let free = |e: &Option<SplitTerm>| e.filter(|e| e.free);
+    let mut k: Vec<f64> = terms
+        .iter()
+        .map(|e| match free(e) {
+            Some(e) if e.variance <= 0.0 => 1.0,
+            _ => f64::from(default_k),
+        })
+        .collect();
+    let splits = |e: &Option<SplitTerm>| free(e).filter(|e| e.variance > 0.0);
+    for _ in 0..64 {
+        let (mut v, mut t) = (rest, fixed);
+        for (e, &k) in terms.iter().zip(&k) {
+            if let Some(e) = e {
+                v += e.variance / k;
+                t += e.rest_rays + k * e.rays;
+            }
+        }
+        if v <= 0.0 {
+            break;
+        }
+        for (e, k) in terms.iter().zip(k.iter_mut()) {
+            if let Some(e) = splits(e) {
+                *k = if e.rays > 0.0 {
+                    (e.variance * t / (v * e.rays)).sqrt().clamp(1.0, max_k)
+                } else {
+                    max_k
+                };
+            }
+        }
+    }
+    for _ in 0..2 {
+        for m in 0..k.len() {
+            if splits(&terms[m]).is_none() {
+                continue;
+            }
+            let (lo, hi) = (k[m].floor().max(1.0), k[m].ceil().min(max_k));
+            let mut at = |x: f64| {
+                k[m] = x;
+                efficiency_cost(terms, &k, rest, fixed)
+            };
+            let (c_lo, c_hi) = (at(lo), at(hi));
+            k[m] = if c_lo <= c_hi { lo } else { hi };
+        }
+    }
+    k.iter().map(|&k| k as u32).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The chosen k against exhaustive search over every integer k in
+    /// 1..=K_max for two and three free materials (independent truth: the
+    /// objective evaluated at all 16² / 16³ points), on random model
+    /// parameters spanning the measured range (V_B / V ∈ [0.01, 10], c_B /
+    /// T ∈ [0.001, 0.1]; README). Rounding each coordinate of the real
+    /// fixed point need not be the integer optimum, so the chosen point may
+    /// cost more, by at most 1 % (the objective is flat near its optimum:
+    /// one step in k changes it by ~(Δk/k)² / 2).
+    #[test]
+    fn chosen_k_is_within_a_percent_of_exhaustive_search() {
+        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = |lo: f64, hi: f64| {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            lo * (hi / lo).powf((rng >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let max = MAX_RADIANCE_VERTEX_SAMPLES as usize;
+        for case in 0..200 {
+            let materials = 2 + case % 2;
+            let (rest, fixed) = (uniform(0.01, 1.0), uniform(1.0, 10.0));
+            let mut terms: Vec<Option<SplitTerm>> = (0..materials)
+                .map(|_| {
+                    Some(SplitTerm {
+                        variance: uniform(0.01, 10.0) * rest,
+                        rays: uniform(0.001, 0.1) * fixed,
+                        rest_rays: uniform(0.001, 0.1) * fixed,
+                        free: true,
+                    })
+                })
+                .collect();
+            terms.push(None);
+            let chosen: Vec<f64> = optimal_vertex_samples(&terms, rest, fixed, 2)
+                .iter()
+                .map(|&k| f64::from(k))
+                .collect();
+            assert_eq!(
+                chosen[materials], 2.0,
+                "a material without a term keeps the default"
+            );
+            let mut best = f64::INFINITY;
+            for index in 0..max.pow(materials as u32) {
+                let mut k = vec![2.0; materials + 1];
+                for (m, k) in k.iter_mut().take(materials).enumerate() {
+                    *k = (index / max.pow(m as u32) % max + 1) as f64;
+                }
+                best = best.min(efficiency_cost(&terms, &k, rest, fixed));
+            }
+            let cost = efficiency_cost(&terms, &chosen, rest, fixed);
+            assert!(
+                cost <= best * 1.01,
+                "case {case}: chosen {chosen:?} costs {cost}, exhaustive search {best}"
+            );
+        }
+    }
+
+    /// A free material whose estimates do not vary is not split; one that
+    /// is not free keeps the default k.
+    #[test]
+    fn noiseless_materials_are_not_split() {
+        let term = |variance: f64, free: bool| {
+            Some(SplitTerm {
+                variance,
+                rays: 0.1,
+                rest_rays: 0.1,
+                free,
+            })
+        };
+        let k = optimal_vertex_samples(
+            &[term(0.0, true), term(1.0, false), term(1.0, true)],
+            0.1,
+            1.0,
+            2,
+        );
+        assert_eq!(k[0], 1);
+        assert_eq!(k[1], 2);
+        assert!(
+            k[2] > 2,
+            "a noisy continuation next to a small rest splits: {k:?}"
+        );
+    }
+}
