@@ -37,7 +37,9 @@
 //! ([`Split::weight`]), the other k − 1 traced by the hook. Splitting is
 //! trajectory splitting at the first vertex (Arvo & Kirk 1990, §3); Russian
 //! roulette sees the 1/k throughput, so deep segments are not multiplied.
-//! Only depth 1 splits (k paths, not k^d).
+//! Only depth 1 splits (k paths, not k^d). k is `--vertex-samples` for
+//! every material, or per material from the splitting pilot
+//! ([`crate::cache::splitting`], `--vertex-samples auto`).
 
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
