@@ -106,6 +106,19 @@ pub struct SplitEstimate {
 pub struct SplittingReport {
     pub vertex_samples: Vec<u32>,
     pub estimates: Vec<Option<SplitEstimate>>,
+    /// The model's prediction for the final pass, at the default k and at
+    /// the chosen one: the pixel variance's relMSE (V / spp) and the rays
+    /// per camera sample, overture included (T).
+    pub predicted: Option<SplitPrediction>,
+}
+
+/// [`SplittingReport::predicted`].
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct SplitPrediction {
+    pub pixel_relmse_default_k: f64,
+    pub pixel_relmse_chosen_k: f64,
+    pub rays_per_sample_default_k: f64,
+    pub rays_per_sample_chosen_k: f64,
 }
 
 /// One material's sums over a pilot pixel's samples split there: samples,
@@ -299,9 +312,27 @@ pub fn choose_vertex_samples(
             e.vertex_samples = k;
         }
     }
+    let model = |k: &dyn Fn(usize) -> f64| {
+        let (mut v, mut t) = (rest, fixed);
+        for (m, e) in terms.iter().enumerate() {
+            if let Some(e) = e {
+                v += e.variance / k(m);
+                t += e.rest_rays + k(m) * e.rays;
+            }
+        }
+        (v / f64::from(settings.spp.max(1)), t)
+    };
+    let (v_default, t_default) = model(&|_| f64::from(default_k));
+    let (v_chosen, t_chosen) = model(&|m| f64::from(vertex_samples[m]));
     SplittingReport {
         vertex_samples,
         estimates,
+        predicted: Some(SplitPrediction {
+            pixel_relmse_default_k: v_default,
+            pixel_relmse_chosen_k: v_chosen,
+            rays_per_sample_default_k: t_default,
+            rays_per_sample_chosen_k: t_chosen,
+        }),
     }
 }
 

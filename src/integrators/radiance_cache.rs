@@ -59,7 +59,9 @@ use crate::cache::radiance::{
     RadianceCache, RadianceFillReport, RadianceLookupCounters, ShadingMode,
 };
 use crate::cache::radiance_gather::BoundaryTables;
-use crate::cache::splitting::{choose_vertex_samples, SplitEstimate, SplittingReport};
+use crate::cache::splitting::{
+    choose_vertex_samples, SplitEstimate, SplitPrediction, SplittingReport,
+};
 use crate::cache::Metric;
 use crate::camera::PerspectiveCamera;
 use crate::color::Rgb;
@@ -468,6 +470,8 @@ pub struct RadianceCacheReport {
     pub overture_seconds: f64,
     /// The splitting pilot's (`cache::splitting`).
     pub split_seconds: f64,
+    /// Its model's prediction (`--vertex-samples auto`).
+    pub split_prediction: Option<SplitPrediction>,
     pub final_seconds: f64,
 }
 
@@ -533,6 +537,7 @@ impl RadianceCacheReport {
             "seconds_pilot": self.pilot_seconds,
             "seconds_overture": self.overture_seconds,
             "seconds_split_pilot": self.split_seconds,
+            "split_pilot_prediction": self.split_prediction,
             "seconds_final_pass": self.final_seconds,
             "neighbour_clamped": self.fill.neighbour_clamped,
             "gradient_limited": self.fill.gradient_limited,
@@ -706,6 +711,7 @@ pub fn render_radiance_cache(
         pilot_seconds,
         overture_seconds,
         split_seconds,
+        split_prediction: splitting.predicted.clone(),
         final_seconds,
         cache,
     };
