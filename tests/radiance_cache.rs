@@ -58,6 +58,48 @@ fn gather6(
     )
 }
 
+/// A gather's own noise estimate ([`RadianceGather::noise`], from second
+/// differences of φ-adjacent strata) against the spread of 64 independent gathers
+/// at the same point (independent truth: the sample relative variance of
+/// their DC luminance). The estimate also counts the incident field's
+/// curvature across neighbouring strata, so it may only be larger; it must
+/// be within [1, 4]× the spread (measured 3.5× and 2.3× at the two points,
+/// the first near the occluder's shadow edge; ±18 % is the spread's own
+/// sampling error with 64 gathers) — the splitting pilot weighs the
+/// records' noise against pixel variance with it.
+#[test]
+fn gather_noise_estimate_matches_the_spread_of_gathers() {
+    let scene = scenes::occluder_scene();
+    let tables = BoundaryTables::hsh(16, 48, 6);
+    let frame = Frame::from_normal(Vec3::Y);
+    for p in [Vec3::new(0.3, 0.0, 0.0), Vec3::new(-0.6, 0.0, 0.4)] {
+        let gathers: Vec<RadianceGather<N2>> = (0..64)
+            .map(|key| gather6(&scene, &tables, p, frame, key))
+            .collect();
+        let dc: Vec<f64> = gathers
+            .iter()
+            .map(|g| {
+                let c: [f32; 3] = std::array::from_fn(|c| g.coefficients.channels[c].0[0]);
+                f64::from(radcache::color::luminance(Rgb::new(c[0], c[1], c[2])))
+            })
+            .collect();
+        let mean = dc.iter().sum::<f64>() / dc.len() as f64;
+        let spread = dc.iter().map(|d| (d - mean).powi(2)).sum::<f64>()
+            / (dc.len() - 1) as f64
+            / (mean * mean);
+        let estimate =
+            gathers.iter().map(|g| f64::from(g.noise)).sum::<f64>() / gathers.len() as f64;
+        eprintln!(
+            "p {p}: spread {spread:.3e}, estimate {estimate:.3e}, ratio {:.2}",
+            estimate / spread
+        );
+        assert!(
+            (1.0..=4.0).contains(&(estimate / spread)),
+            "p {p}: gather noise estimate {estimate:.3e} against the spread {spread:.3e}"
+        );
+    }
+}
+
 /// Per-coefficient translational gradients (Křivánek et al. 2005b) agree
 /// with central differences of re-gathered coefficients (6 bands), averaged
 /// over 4 jitter keys with the same key at p ± h. Compared as vectors over

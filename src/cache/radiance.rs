@@ -188,6 +188,9 @@ pub struct RadianceRecord {
     /// azimuth sector (gather.rs); a query farther than that in its sector
     /// lies past the occluder and is not served.
     pub horizon: [f32; HORIZON_SECTORS],
+    /// Relative variance of its gather's mean
+    /// ([`super::radiance_gather::RadianceGather::noise`]).
+    pub noise: f32,
 }
 
 impl RadianceRecord {
@@ -246,6 +249,10 @@ pub struct Interpolated<const N2: usize> {
     /// (Σw)² / Σw² of the contributing records: the factor by which the
     /// weighted mean of independent records has less variance than one.
     pub effective_records: f32,
+    /// Σ w² σ² / (Σw)²: the relative variance the records' gather noise
+    /// leaves in the interpolated mean (σ² each record's
+    /// [`RadianceRecord::noise`]; independent records).
+    pub noise: f32,
 }
 
 impl RadianceCache {
@@ -344,11 +351,12 @@ impl RadianceCache {
         frame: &Frame,
         depth: u8,
         metric: &Metric,
-    ) -> (RgbCoefficients<N2>, f32, f32) {
+    ) -> (RgbCoefficients<N2>, f32, f32, f32) {
         let bands = crate::hsh::bands_of(N2) as u8;
         let mut sum = RgbCoefficients::<N2>::default();
         let mut weight = 0.0f32;
         let mut weight_sq = 0.0f32;
+        let mut noise = 0.0f32;
         let mut visit = |r: &RadianceRecord| {
             if r.depth != depth || r.bands < bands || r.occluded(p) {
                 return;
@@ -364,10 +372,11 @@ impl RadianceCache {
                 }
                 weight += w;
                 weight_sq += w * w;
+                noise += w * w * r.noise;
             }
         };
         self.for_each_at(p, depth, &mut visit);
-        (sum, weight, weight_sq)
+        (sum, weight, weight_sq, noise)
     }
 
     /// Interpolated incident radiance coefficients, or `None` on a miss.
@@ -379,7 +388,7 @@ impl RadianceCache {
         depth: u8,
         metric: &Metric,
     ) -> Option<Interpolated<N2>> {
-        let (mut sum, weight, weight_sq) = self.accumulate::<N2>(p, frame, depth, metric);
+        let (mut sum, weight, weight_sq, noise) = self.accumulate::<N2>(p, frame, depth, metric);
         if weight <= MIN_WEIGHT {
             return None;
         }
@@ -392,6 +401,7 @@ impl RadianceCache {
         Some(Interpolated {
             coefficients: sum,
             effective_records: weight * weight / weight_sq,
+            noise: noise / (weight * weight),
         })
     }
 
@@ -775,6 +785,7 @@ fn visit_site(
             pass: pass as u16,
             pixel: [x as u16, y as u16],
             horizon: g.horizon,
+            noise: g.noise,
         }
     });
     if let Some(r) = record {

@@ -60,7 +60,7 @@
 
 use glam::{Vec2, Vec3};
 
-use crate::color::Rgb;
+use crate::color::{luminance, Rgb};
 use crate::geometry::spawn_ray;
 use crate::hsh::quadrature::gauss_legendre;
 use crate::hsh::{RgbCoefficients, MAX_BANDS, MAX_COEFFICIENTS};
@@ -440,6 +440,14 @@ pub struct RadianceGather<const N2: usize> {
     /// behind geometry, so the test never rejects a point the record could
     /// see, except on concave surfaces that curve up into the test's band.
     pub horizon: [f32; HORIZON_SECTORS],
+    /// Relative variance of the gather's irradiance-like mean (luminance of
+    /// (1/K) Σ L_k over the cosine strata): `Σ_k σ_k² / (Σ_k L_k)²` with
+    /// each stratum's variance from its φ neighbours in the ring,
+    /// σ_k² ≈ (L_k − (L_k−1 + L_k+1)/2)² / 1.5 (the second difference of
+    /// three independent samples has variance 1.5 σ², and a linear trend
+    /// across the three cancels; curvature of the incident field does not,
+    /// so this leans high).
+    pub noise: f32,
 }
 
 /// Rays this far from the normal feed [`RadianceGather::horizon`].
@@ -644,7 +652,22 @@ pub fn gather_radiance<const N2: usize>(
             (*x, *y) = (v.x, v.y);
         }
     }
+    let (mut pairs, mut total) = (0.0f64, 0.0f64);
+    for row in scratch.radiance.chunks(n) {
+        let lum = |k: usize| f64::from(luminance(row[k % row.len()]));
+        for k in 0..row.len() {
+            let curvature = lum(k + 1) - 0.5 * (lum(k) + lum(k + 2));
+            pairs += curvature * curvature / 1.5;
+        }
+        total += row.iter().map(|&l| f64::from(luminance(l))).sum::<f64>();
+    }
+    let noise = if total > 0.0 {
+        (pairs / (total * total)) as f32
+    } else {
+        0.0
+    };
     RadianceGather {
+        noise,
         coefficients: sums,
         grad_t,
         grad_b,

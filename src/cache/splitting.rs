@@ -37,7 +37,8 @@
 //!   Var(ē_1) − Var((ē_1 + ē_2)/2) = E[(ē_1 − ē_2)²] / 4 for the mean
 //!   estimates at k = 1 and 2);
 //! - the whole estimate's, `n |X̄_1 − X̄_2|² / 2` per pixel (X̄ the
-//!   replicates' means); `V_O + Σ V_A,m` is it less Σ V_B,m / 2.
+//!   replicates' means); `V_O + Σ V_A,m` is it less Σ V_B,m / 2, plus the
+//!   records' noise (below).
 //!
 //! The extras' rays give c_B, the rest c_0. Each channel is weighted by
 //! 1 / (m² + 0.01), m the pilot pixel's mean over both replicates (the
@@ -45,14 +46,16 @@
 //! deterministic. Materials split at fewer than [`MIN_SPLIT_PIXELS`] pilot
 //! pixels keep the default k.
 //!
-//! # Limitation: the error k does not change
-//! The model's V is the pixel variance of a fixed cache. The records' own
-//! noise and interpolation bias are not in it, so where they dominate the
-//! image's error the pilot splits more than pays: measured (README, known
-//! issues) it wins on roughness_spheres and metal_rough_spheres, whose error
-//! is nearly all pixel variance (the pilot's V at k = 2 predicts 3.1e-4 of
-//! roughness_spheres' measured 3.3e-4), and loses on the default scene
-//! (there 3.6e-5 of 1.45e-4). Hence `--vertex-samples auto` is opt-in.
+//! # The error k does not change
+//! V also holds the records' noise at the camera vertex, which no k
+//! changes: the same records serve a whole pixel, so it enters as the
+//! pixel's mean of c² σ² (c the cached radiance, σ² = Σ w² σ_i² / (Σw)²
+//! from each record's own gather-noise estimate,
+//! [`super::radiance_gather::RadianceGather::noise`]), n times that per
+//! sample. Still missing: interpolation bias, and the noise of the depth-2
+//! records a split vertex's continuations read (glossy_floor's floor
+//! reflecting its walls). Where those dominate the pilot still splits more
+//! than pays (README, known issues), so `--vertex-samples auto` is opt-in.
 
 use glam::Vec2;
 use rayon::prelude::*;
@@ -139,6 +142,9 @@ struct PilotPixel {
     terms: Vec<PixelTerm>,
     samples: u64,
     unsplit_rays: u64,
+    /// Σ over samples of c² σ² per channel: c the camera vertex's cached
+    /// radiance, σ² its records' relative gather noise.
+    record_noise: [f64; 3],
 }
 
 /// Relative squared norm Σ_c x_c² w_c / 3.
@@ -174,6 +180,7 @@ pub fn choose_vertex_samples(
                 terms: Vec::new(),
                 samples: 0,
                 unsplit_rays: 0,
+                record_noise: [0.0; 3],
             };
             for s in 0..2 * spp {
                 let replicate = (s / spp) as usize;
@@ -183,14 +190,28 @@ pub fn choose_vertex_samples(
                 let rays = c.rays + c.shadow_rays;
                 let mut extras = [Rgb::ZERO; 2];
                 let (mut n, mut extra_rays, mut material) = (0, 0, None);
+                let mut noise = [0.0f64; 3];
                 let hook = |v: &Vertex, s: &mut Sampler, c: &mut Counters| {
                     let split = integrator.split_vertex(scene, v, 2, false, s, c, |e, r| {
                         extras[n.min(1)] = e;
                         n += 1;
                         extra_rays += r;
                     });
-                    if v.depth == 1 && n > 0 {
-                        material = Some(v.hit.material);
+                    if v.depth == 1 {
+                        if n > 0 {
+                            material = Some(v.hit.material);
+                        }
+                        if let (Some(split), Some(sigma2)) = (&split, integrator.record_noise(v)) {
+                            let cached = if n > 0 {
+                                split.radiance - (extras[0] + extras[1]) * 0.5
+                            } else {
+                                split.radiance
+                            };
+                            let cached = cached.to_array();
+                            noise = std::array::from_fn(|c| {
+                                f64::from(cached[c]).powi(2) * f64::from(sigma2)
+                            });
+                        }
                     }
                     split
                 };
@@ -202,6 +223,9 @@ pub fn choose_vertex_samples(
                 let rays = c.rays + c.shadow_rays - rays;
                 pixel.sums[replicate] += radiance;
                 pixel.samples += 1;
+                for (p, n) in pixel.record_noise.iter_mut().zip(noise) {
+                    *p += n;
+                }
                 let Some(m) = material else {
                     pixel.unsplit_rays += rays;
                     continue;
@@ -242,6 +266,7 @@ pub fn choose_vertex_samples(
     }
     let mut sums = vec![Sums::default(); n_materials + 1];
     let mut v_total = 0.0f64;
+    let mut v_records = 0.0f64;
     let mut count = 0u64;
     let n = f64::from(spp);
     for (pixel, c) in &traced {
@@ -252,6 +277,14 @@ pub fn choose_vertex_samples(
         let weight = std::array::from_fn(|c| 1.0 / (f64::from(mean[c]).powi(2) + EPSILON));
         // n |X̄_1 − X̄_2|² / 2 per sample, for each of the pixel's 2n samples.
         v_total += 2.0 * n * n * relative(means[0] - means[1], weight) / 2.0;
+        // The records' noise: the same records serve the whole pixel, so its
+        // variance is the pixel's mean c² σ² (not 1/n of it); per sample, n
+        // times that, for each of the 2n samples.
+        let record: f64 = (0..3)
+            .map(|c| pixel.record_noise[c] / pixel.samples.max(1) as f64 * weight[c])
+            .sum::<f64>()
+            / 3.0;
+        v_records += 2.0 * n * n * record;
         count += pixel.samples;
         sums[n_materials].samples += pixel.samples;
         sums[n_materials].c_0 += pixel.unsplit_rays as f64;
@@ -295,6 +328,7 @@ pub fn choose_vertex_samples(
         .sum();
     // What k does not change; kept positive so that k stays finite.
     let rest = (v_total / count - split_variance / 2.0).max(1e-3 * split_variance);
+    let rest = rest + v_records / count;
     let terms: Vec<Option<SplitTerm>> = estimates
         .iter()
         .map(|e| {

@@ -164,6 +164,27 @@ impl RadianceCacheIntegrator<'_> {
         Some(split)
     }
 
+    /// The relative variance the records' gather noise leaves in the
+    /// cached part of vertex `v` ([`crate::cache::radiance::Interpolated::noise`]),
+    /// `None` where `v` is not cached.
+    pub(crate) fn record_noise(&self, v: &Vertex) -> Option<f32> {
+        if v.depth > 2 {
+            return None;
+        }
+        let shading = &self.materials[v.hit.material as usize];
+        let bands = match shading.mode {
+            ShadingMode::PathTraced => return None,
+            ShadingMode::LambertianSplit => 2,
+            ShadingMode::Table => shading.bands,
+        };
+        crate::with_band_count!(bands, N2 => {
+            self.cache
+                .lookup::<N2>(v.hit.p, &v.frame, v.depth as u8, &self.metric)
+                .map(|l| l.noise)
+        })
+        .flatten()
+    }
+
     /// The cached part of vertex `v`: a Table material's shaded records, a
     /// Lambertian-split material's Lambertian part; `None` when the vertex
     /// is path traced (mode, depth > 2 or a cache miss).
