@@ -346,18 +346,16 @@ pub fn choose_vertex_samples(
             e.vertex_samples = k;
         }
     }
-    let model = |k: &dyn Fn(usize) -> f64| {
-        let (mut v, mut t) = (rest, fixed);
-        for (m, e) in terms.iter().enumerate() {
-            if let Some(e) = e {
-                v += e.variance / k(m);
-                t += e.rest_rays + k(m) * e.rays;
-            }
-        }
-        (v / f64::from(settings.spp.max(1)), t)
-    };
-    let (v_default, t_default) = model(&|_| f64::from(default_k));
-    let (v_chosen, t_chosen) = model(&|m| f64::from(vertex_samples[m]));
+    let spp = f64::from(settings.spp.max(1));
+    let (v_default, t_default) = model(
+        &terms,
+        &vec![f64::from(default_k); terms.len()],
+        rest,
+        fixed,
+    );
+    let chosen: Vec<f64> = vertex_samples.iter().map(|&k| f64::from(k)).collect();
+    let (v_chosen, t_chosen) = model(&terms, &chosen, rest, fixed);
+    let (v_default, v_chosen) = (v_default / spp, v_chosen / spp);
     SplittingReport {
         vertex_samples,
         estimates,
@@ -384,6 +382,12 @@ pub struct SplitTerm {
 /// `V(k) · T(k)` of the module doc, `V = rest + Σ V_B,m / k_m`,
 /// `T = fixed + Σ (c_0,m + k_m c_B,m)`.
 pub fn efficiency_cost(terms: &[Option<SplitTerm>], k: &[f64], rest: f64, fixed: f64) -> f64 {
+    let (v, t) = model(terms, k, rest, fixed);
+    v * t
+}
+
+/// V(k) and T(k) of [`efficiency_cost`].
+fn model(terms: &[Option<SplitTerm>], k: &[f64], rest: f64, fixed: f64) -> (f64, f64) {
     let (mut v, mut t) = (rest, fixed);
     for (e, &k) in terms.iter().zip(k) {
         if let Some(e) = e {
@@ -391,7 +395,7 @@ pub fn efficiency_cost(terms: &[Option<SplitTerm>], k: &[f64], rest: f64, fixed:
             t += e.rest_rays + k * e.rays;
         }
     }
-    v * t
+    (v, t)
 }
 
 /// The integer k_m in 1..=K_max minimising [`efficiency_cost`] over the
@@ -416,13 +420,7 @@ pub fn optimal_vertex_samples(
         .collect();
     let splits = |e: &Option<SplitTerm>| free(e).filter(|e| e.variance > 0.0);
     for _ in 0..64 {
-        let (mut v, mut t) = (rest, fixed);
-        for (e, &k) in terms.iter().zip(&k) {
-            if let Some(e) = e {
-                v += e.variance / k;
-                t += e.rest_rays + k * e.rays;
-            }
-        }
+        let (v, t) = model(terms, &k, rest, fixed);
         if v <= 0.0 {
             break;
         }
