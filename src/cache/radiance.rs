@@ -276,12 +276,12 @@ impl RadianceCache {
 
     /// Calls `f` for the indexed records of `depth` whose sphere holds `p`.
     #[inline]
-    fn for_each_at<F: FnMut(&RadianceRecord)>(&self, p: Vec3, depth: u8, mut f: F) {
+    fn for_each_at<F: FnMut(u32, &RadianceRecord)>(&self, p: Vec3, depth: u8, mut f: F) {
         if let Some(index) = (depth as usize)
             .checked_sub(1)
             .and_then(|d| self.indices.get(d))
         {
-            index.for_each_overlapping(p, 0.0, |i| f(&self.records[i as usize]));
+            index.for_each_overlapping(p, 0.0, |i| f(i, &self.records[i as usize]));
         }
     }
 
@@ -351,13 +351,14 @@ impl RadianceCache {
         frame: &Frame,
         depth: u8,
         metric: &Metric,
+        mut on_record: impl FnMut(u32, f32),
     ) -> (RgbCoefficients<N2>, f32, f32, f32) {
         let bands = crate::hsh::bands_of(N2) as u8;
         let mut sum = RgbCoefficients::<N2>::default();
         let mut weight = 0.0f32;
         let mut weight_sq = 0.0f32;
         let mut noise = 0.0f32;
-        let mut visit = |r: &RadianceRecord| {
+        let mut visit = |i: u32, r: &RadianceRecord| {
             if r.depth != depth || r.bands < bands || r.occluded(p) {
                 return;
             }
@@ -373,6 +374,7 @@ impl RadianceCache {
                 weight += w;
                 weight_sq += w * w;
                 noise += w * w * r.noise;
+                on_record(i, w);
             }
         };
         self.for_each_at(p, depth, &mut visit);
@@ -388,7 +390,22 @@ impl RadianceCache {
         depth: u8,
         metric: &Metric,
     ) -> Option<Interpolated<N2>> {
-        let (mut sum, weight, weight_sq, noise) = self.accumulate::<N2>(p, frame, depth, metric);
+        self.lookup_observed(p, frame, depth, metric, |_, _| {})
+    }
+
+    /// [`Self::lookup`], telling `on_record(index, w)` each contributing
+    /// record and its weight (before normalisation by Σw).
+    #[inline]
+    pub fn lookup_observed<const N2: usize>(
+        &self,
+        p: Vec3,
+        frame: &Frame,
+        depth: u8,
+        metric: &Metric,
+        on_record: impl FnMut(u32, f32),
+    ) -> Option<Interpolated<N2>> {
+        let (mut sum, weight, weight_sq, noise) =
+            self.accumulate::<N2>(p, frame, depth, metric, on_record);
         if weight <= MIN_WEIGHT {
             return None;
         }
@@ -418,7 +435,7 @@ impl RadianceCache {
         extra: &[RadianceRecord],
     ) -> (f32, f32) {
         let (mut weight, mut reach) = (0.0, 0.0f32);
-        let mut visit = |r: &RadianceRecord| {
+        let mut visit = |_: u32, r: &RadianceRecord| {
             if r.depth == depth && r.bands as usize >= bands && !r.occluded(p) {
                 if let Some(w) = metric.weight_sphere(r.p, r.frame.n, r.radius, p, n) {
                     weight += w;
@@ -427,7 +444,7 @@ impl RadianceCache {
             }
         };
         self.for_each_at(p, depth, &mut visit);
-        extra.iter().for_each(visit);
+        extra.iter().for_each(|r| visit(u32::MAX, r));
         (weight, reach)
     }
 

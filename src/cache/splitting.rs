@@ -23,15 +23,21 @@
 //!
 //! # Estimates
 //! Pilot pixels on a [`PILOT_STRIDE`]-pixel grid, two independent
-//! replicates of the final pass's spp each (own sampler domain). A split
-//! camera vertex traces two extra estimates e_1, e_2 and drops its own
-//! (weight 0), so a sample is `A + (e_1 + e_2) / 2`. The final pass's
-//! samples are stratified (`math::sampler`), which shrinks the variance of
-//! a pixel's mean far below 1/n of a sample's for the pixel jitter and the
-//! first light sample, and less for a deep continuation; per-sample
-//! spreads measured that way put the rest at 4× what roughness_spheres'
-//! 64-spp image shows. So both terms are read off means of n = spp
-//! stratified samples, as the final pass takes them:
+//! replicates of the final pass's spp each (each on its own sampler domain
+//! with the final pass's sample indices: two halves of one Sobol sequence
+//! are stratified against each other, and their difference would
+//! overstate the variance). A split camera vertex traces two extra
+//! estimates e_1, e_2 and drops its own (weight 0), so a sample is
+//! `A + (e_1 + e_2) / 2`. The final pass's samples are stratified
+//! (`math::sampler`), which shrinks the variance of a pixel's mean far
+//! below 1/n of a sample's for the pixel jitter and the first light
+//! sample, and less for a deep continuation; per-sample spreads measured
+//! that way put the rest at 4× what roughness_spheres' 64-spp image shows.
+//! Every estimate, the pilot's and the final pass's, draws from its own
+//! forked stream (`Sampler::fork`), so each is stratified across the
+//! pixel's samples alike and the k of them are independent. So both terms
+//! are read off means of n = spp stratified samples, as the final pass
+//! takes them:
 //! - V_B,m = `n E[D_m²] / 2`, D_m the replicate's mean over its samples at
 //!   m of e_1 − e_2 (zero-mean, since e_1 and e_2 are exchangeable:
 //!   Var(ē_1) − Var((ē_1 + ē_2)/2) = E[(ē_1 − ē_2)²] / 4 for the mean
@@ -47,22 +53,30 @@
 //! pixels keep the default k.
 //!
 //! # The error k does not change
-//! V also holds the records' noise at the camera vertex, which no k
-//! changes: the same records serve a whole pixel, so it enters as the
-//! pixel's mean of c² σ² (c the cached radiance, σ² = Σ w² σ_i² / (Σw)²
-//! from each record's own gather-noise estimate,
-//! [`super::radiance_gather::RadianceGather::noise`]), n times that per
-//! sample. Still missing: interpolation bias, and the noise of the depth-2
-//! records a split vertex's continuations read (glossy_floor's floor
-//! reflecting its walls). Where those dominate the pilot still splits more
-//! than pays (README, known issues), so `--vertex-samples auto` is opt-in.
+//! Both replicates read one cache, so their difference misses the error
+//! the records' gather noise leaves in a pixel, which no k changes either.
+//! Record i (relative gather noise σ_i², its own estimate,
+//! [`super::radiance_gather::RadianceGather::noise`]) enters a pixel's mean
+//! with the share A_i = 1/n Σ_samples Σ_lookups (w_i / Σw) · (the radiance
+//! that lookup gave the sample): the camera vertex's cached part, and, at
+//! the depth-2 vertices the extras' continuations read, their throughput
+//! times the cached part over 2 (the extras' mean). Independent records
+//! leave the variance Σ_i σ_i² (E A_i)², estimated without bias by
+//! Σ_i σ_i² A_i,1 A_i,2 from the two replicates (independent given the
+//! cache); Σ σ_i² A_i² would count twice the sampling spread of A_i, which
+//! e_1 − e_2 already sees as spatial variation of the frozen records. V
+//! holds n times it per sample. Still missing: interpolation bias, which
+//! no pilot measures without the answer. Where it dominates (glossy_floor's
+//! floor reflecting its walls) the pilot still splits more than pays
+//! (README, known issues), so `--vertex-samples auto` is opt-in.
 
 use glam::Vec2;
 use rayon::prelude::*;
 
+use crate::cache::radiance::RadianceRecord;
 use crate::camera::PerspectiveCamera;
 use crate::color::Rgb;
-use crate::integrators::path::{trace_camera, Vertex};
+use crate::integrators::path::{trace_camera, Split, Vertex};
 use crate::integrators::radiance_cache::RadianceCacheIntegrator;
 use crate::math::Sampler;
 use crate::scene::Scene;
@@ -71,8 +85,8 @@ use crate::settings::{
 };
 use crate::stats::Counters;
 
-/// Sampler domain of the splitting pilot's camera samples (a pixel's
-/// replicate r takes sample indices r·spp .. (r + 1)·spp).
+/// Sampler domain of the splitting pilot's camera samples (replicate r in
+/// domain + r, sample indices 0..spp as in the final pass).
 pub const DOMAIN_SPLIT_PILOT: u32 = 0x7370_6c74;
 /// Pixel stride of the pilot grid: 1/64 of the pixels, each with two
 /// replicates at the final spp, so the pilot costs ≈ 1/32 of a k = 2 final
@@ -118,6 +132,9 @@ pub struct SplittingReport {
 /// [`SplittingReport::predicted`].
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct SplitPrediction {
+    /// The part of both relMSEs the records' gather noise leaves (no k
+    /// changes it).
+    pub pixel_relmse_records: f64,
     pub pixel_relmse_default_k: f64,
     pub pixel_relmse_chosen_k: f64,
     pub rays_per_sample_default_k: f64,
@@ -142,9 +159,34 @@ struct PilotPixel {
     terms: Vec<PixelTerm>,
     samples: u64,
     unsplit_rays: u64,
-    /// Σ over samples of c² σ² per channel: c the camera vertex's cached
-    /// radiance, σ² its records' relative gather noise.
+    /// The variance the records' gather noise leaves in the pixel's mean,
+    /// per channel ([`record_noise`]).
     record_noise: [f64; 3],
+}
+
+/// Σ_i σ_i² A_i,1 A_i,2 per channel: σ_i² record i's relative gather noise,
+/// A_i,r its share of replicate r's mean (1/n Σ over the replicate's
+/// samples of each lookup's w_i / Σw times the radiance the lookup gave the
+/// sample). The replicates read one cache and are otherwise independent,
+/// so the product estimates (E A_i)² without the sampling spread of A_i,
+/// which V_B already holds (module doc, "The error k does not change").
+fn record_noise(shares: &mut [(u32, usize, Rgb)], records: &[RadianceRecord], n: u32) -> [f64; 3] {
+    shares.sort_by_key(|&(i, r, _)| (i, r));
+    let n = f64::from(n);
+    let mut noise = [0.0f64; 3];
+    for group in shares.chunk_by(|a, b| a.0 == b.0) {
+        let mut a = [[0.0f64; 3]; 2];
+        for &(_, r, x) in group {
+            for (a, x) in a[r].iter_mut().zip(x.to_array()) {
+                *a += f64::from(x) / n;
+            }
+        }
+        let sigma2 = f64::from(records[group[0].0 as usize].noise);
+        for c in 0..3 {
+            noise[c] += sigma2 * a[0][c] * a[1][c];
+        }
+    }
+    noise
 }
 
 /// Relative squared norm Σ_c x_c² w_c / 3.
@@ -182,35 +224,60 @@ pub fn choose_vertex_samples(
                 unsplit_rays: 0,
                 record_noise: [0.0; 3],
             };
+            // (record, replicate, share a of the sample's radiance): the
+            // records each sample read, module doc "The error k does not change".
+            let mut shares: Vec<(u32, usize, Rgb)> = Vec::new();
+            let mut weights: Vec<(u32, f32)> = Vec::new();
             for s in 0..2 * spp {
                 let replicate = (s / spp) as usize;
-                let mut sampler = Sampler::new(settings.seed, DOMAIN_SPLIT_PILOT, pixel_index, s);
+                // Each replicate on its own scramble with the final pass's
+                // indices 0..spp: two halves of one sequence would be
+                // stratified against each other (negatively correlated means).
+                let domain = DOMAIN_SPLIT_PILOT.wrapping_add(replicate as u32);
+                let mut sampler = Sampler::new(settings.seed, domain, pixel_index, s % spp);
                 let jitter = sampler.next_2d();
                 let ray = camera.generate_ray(Vec2::new(x as f32, y as f32) + jitter);
                 let rays = c.rays + c.shadow_rays;
                 let mut extras = [Rgb::ZERO; 2];
                 let (mut n, mut extra_rays, mut material) = (0, 0, None);
-                let mut noise = [0.0f64; 3];
                 let hook = |v: &Vertex, s: &mut Sampler, c: &mut Counters| {
-                    let split = integrator.split_vertex(scene, v, 2, false, s, c, |e, r| {
-                        extras[n.min(1)] = e;
-                        n += 1;
-                        extra_rays += r;
-                    });
+                    // A continuation's cached vertex: its part of the sample
+                    // is v.beta · radiance / 2 (the mean of two extras).
+                    let deep = |v: &Vertex, split: &Split| {
+                        if integrator.record_weights(v, &mut weights) {
+                            let a = v.beta * split.radiance * 0.5;
+                            shares.extend(weights.iter().map(|&(i, w)| (i, replicate, a * w)));
+                        }
+                    };
+                    let split = integrator.split_vertex(
+                        scene,
+                        v,
+                        2,
+                        false,
+                        s,
+                        c,
+                        |e, r| {
+                            extras[n.min(1)] = e;
+                            n += 1;
+                            extra_rays += r;
+                        },
+                        deep,
+                    );
                     if v.depth == 1 {
                         if n > 0 {
                             material = Some(v.hit.material);
                         }
-                        if let (Some(split), Some(sigma2)) = (&split, integrator.record_noise(v)) {
-                            let cached = if n > 0 {
-                                split.radiance - (extras[0] + extras[1]) * 0.5
-                            } else {
-                                split.radiance
-                            };
-                            let cached = cached.to_array();
-                            noise = std::array::from_fn(|c| {
-                                f64::from(cached[c]).powi(2) * f64::from(sigma2)
-                            });
+                        if let Some(split) = &split {
+                            if integrator.record_weights(v, &mut weights) {
+                                let cached = if n > 0 {
+                                    split.radiance - (extras[0] + extras[1]) * 0.5
+                                } else {
+                                    split.radiance
+                                };
+                                shares.extend(
+                                    weights.iter().map(|&(i, w)| (i, replicate, cached * w)),
+                                );
+                            }
                         }
                     }
                     split
@@ -223,9 +290,6 @@ pub fn choose_vertex_samples(
                 let rays = c.rays + c.shadow_rays - rays;
                 pixel.sums[replicate] += radiance;
                 pixel.samples += 1;
-                for (p, n) in pixel.record_noise.iter_mut().zip(noise) {
-                    *p += n;
-                }
                 let Some(m) = material else {
                     pixel.unsplit_rays += rays;
                     continue;
@@ -249,6 +313,7 @@ pub fn choose_vertex_samples(
                 t.extra_rays += extra_rays;
                 t.rest_rays += rays - extra_rays;
             }
+            pixel.record_noise = record_noise(&mut shares, &integrator.cache.records, spp);
             (Some(pixel), c)
         })
         .collect();
@@ -277,11 +342,10 @@ pub fn choose_vertex_samples(
         let weight = std::array::from_fn(|c| 1.0 / (f64::from(mean[c]).powi(2) + EPSILON));
         // n |X̄_1 − X̄_2|² / 2 per sample, for each of the pixel's 2n samples.
         v_total += 2.0 * n * n * relative(means[0] - means[1], weight) / 2.0;
-        // The records' noise: the same records serve the whole pixel, so its
-        // variance is the pixel's mean c² σ² (not 1/n of it); per sample, n
-        // times that, for each of the 2n samples.
+        // The records' noise in the pixel's mean; per sample, n times that,
+        // for each of the 2n samples.
         let record: f64 = (0..3)
-            .map(|c| pixel.record_noise[c] / pixel.samples.max(1) as f64 * weight[c])
+            .map(|c| pixel.record_noise[c] * weight[c])
             .sum::<f64>()
             / 3.0;
         v_records += 2.0 * n * n * record;
@@ -360,6 +424,7 @@ pub fn choose_vertex_samples(
         vertex_samples,
         estimates,
         predicted: Some(SplitPrediction {
+            pixel_relmse_records: v_records / count / spp,
             pixel_relmse_default_k: v_default,
             pixel_relmse_chosen_k: v_chosen,
             rays_per_sample_default_k: t_default,

@@ -77,6 +77,9 @@ pub struct Vertex<'a> {
     pub wo: Vec3,
     pub brdf: &'a AnyBrdf,
     pub depth: u32,
+    /// Throughput of the path up to this vertex: the factor on its outgoing
+    /// radiance in the path's estimate.
+    pub beta: Rgb,
 }
 
 /// What the hook returns for a vertex whose Lambertian part is cached.
@@ -346,6 +349,7 @@ where
             wo,
             brdf: &brdf,
             depth: state.depth,
+            beta: state.beta,
         };
         let u_light = sampler.next_4d();
         let u_brdf = sampler.next_4d();

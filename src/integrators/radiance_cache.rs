@@ -34,7 +34,10 @@
 //! vertex is split into k = `--vertex-samples` estimates (light sample and
 //! BRDF continuation, each an unbiased estimate of the vertex's reflected
 //! radiance), averaged: the vertex's own pair weighted 1/k
-//! ([`Split::weight`]), the other k − 1 traced by the hook. Splitting is
+//! ([`Split::weight`]), the other k − 1 traced by the hook, each on its
+//! own forked sample stream (`Sampler::fork`: stratified across the
+//! pixel's samples like the vertex's own pair, and leaving the path's own
+//! requests where an unsplit path has them). Splitting is
 //! trajectory splitting at the first vertex (Arvo & Kirk 1990, §3); Russian
 //! roulette sees the 1/k throughput, so deep segments are not multiplied.
 //! Only depth 1 splits (k paths, not k^d). k is `--vertex-samples` for
@@ -108,14 +111,25 @@ impl RadianceCacheIntegrator<'_> {
         if k <= 1 {
             return self.cached(scene, v);
         }
-        self.split_vertex(scene, v, k - 1, true, sampler, counters, |_, _| {})
+        self.split_vertex(
+            scene,
+            v,
+            k - 1,
+            true,
+            sampler,
+            counters,
+            |_, _| {},
+            |_, _| {},
+        )
     }
 
     /// The cached part of the camera vertex `v` plus `extras` extra
     /// estimates of what is path traced there, averaged with the vertex's
     /// own (`own`: weight 1/(extras + 1)) or without it (weight 0: the path
     /// ends; the splitting pilot's separable form). `extra_estimate(e,
-    /// rays)` sees each extra estimate and the rays it took.
+    /// rays)` sees each extra estimate and the rays it took, `deep(v, s)`
+    /// each cached vertex of their continuations (throughput `v.beta`
+    /// within its estimate) and its cached part.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn split_vertex(
         &self,
@@ -126,6 +140,7 @@ impl RadianceCacheIntegrator<'_> {
         sampler: &mut Sampler,
         counters: &mut Counters,
         mut extra_estimate: impl FnMut(Rgb, u64),
+        mut deep: impl FnMut(&Vertex, &Split),
     ) -> Option<Split> {
         let cached = self.cached(scene, v);
         let exact = cached.as_ref().is_some_and(|s| s.exact);
@@ -134,7 +149,11 @@ impl RadianceCacheIntegrator<'_> {
         }
         let mut split = cached.unwrap_or(Split::cached(Rgb::ZERO, Rgb::ZERO, false));
         let mut extra = Rgb::ZERO;
-        for _ in 0..extras {
+        for j in 0..extras {
+            // Each estimate on its own stream: stratified across the pixel's
+            // samples like the vertex's own pair (`Sampler::fork`).
+            let mut sampler = sampler.fork(j);
+            let sampler = &mut sampler;
             let rays = counters.rays + counters.shadow_rays;
             let u_light = sampler.next_4d();
             let u_brdf = sampler.next_4d();
@@ -152,7 +171,13 @@ impl RadianceCacheIntegrator<'_> {
             if let Some((ray, state)) =
                 continue_path(self.params, v, u_brdf, Some(&split), Rgb::ONE, counters)
             {
-                let hook = |v: &Vertex, _: &mut Sampler, _: &mut Counters| self.cached(scene, v);
+                let hook = |v: &Vertex, _: &mut Sampler, _: &mut Counters| {
+                    let cached = self.cached(scene, v);
+                    if let Some(s) = &cached {
+                        deep(v, s);
+                    }
+                    cached
+                };
                 estimate += trace_path(scene, self.params, ray, state, sampler, counters, hook).0;
             }
             extra_estimate(estimate, counters.rays + counters.shadow_rays - rays);
@@ -164,25 +189,37 @@ impl RadianceCacheIntegrator<'_> {
         Some(split)
     }
 
-    /// The relative variance the records' gather noise leaves in the
-    /// cached part of vertex `v` ([`crate::cache::radiance::Interpolated::noise`]),
-    /// `None` where `v` is not cached.
-    pub(crate) fn record_noise(&self, v: &Vertex) -> Option<f32> {
+    /// The records serving the cached part of vertex `v` as (index, w / Σw)
+    /// in `out` (cleared first; the same records and weights as its
+    /// lookup); false where `v` is not cached.
+    pub(crate) fn record_weights(&self, v: &Vertex, out: &mut Vec<(u32, f32)>) -> bool {
+        out.clear();
         if v.depth > 2 {
-            return None;
+            return false;
         }
         let shading = &self.materials[v.hit.material as usize];
         let bands = match shading.mode {
-            ShadingMode::PathTraced => return None,
+            ShadingMode::PathTraced => return false,
             ShadingMode::LambertianSplit => 2,
             ShadingMode::Table => shading.bands,
         };
-        crate::with_band_count!(bands, N2 => {
+        let hit = crate::with_band_count!(bands, N2 => {
             self.cache
-                .lookup::<N2>(v.hit.p, &v.frame, v.depth as u8, &self.metric)
-                .map(|l| l.noise)
+                .lookup_observed::<N2>(v.hit.p, &v.frame, v.depth as u8, &self.metric, |i, w| {
+                    out.push((i, w))
+                })
+                .is_some()
         })
-        .flatten()
+        .unwrap_or(false);
+        if !hit {
+            out.clear();
+            return false;
+        }
+        let total: f32 = out.iter().map(|&(_, w)| w).sum();
+        for (_, w) in out.iter_mut() {
+            *w /= total;
+        }
+        true
     }
 
     /// The cached part of vertex `v`: a Table material's shaded records, a

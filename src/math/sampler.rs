@@ -15,6 +15,8 @@ use glam::Vec2;
 
 /// Sobol samples per scramble seed supported by `sobol_burley` (2^16).
 const SOBOL_MAX_INDEX: u32 = 1 << 16;
+/// Separates [`Sampler::fork`]'s streams from the parent's requests.
+const FORK_SALT: u32 = 0x666f_726b;
 
 /// 32-bit integer hash (Wellons' `lowbias32`, 2018): full avalanche, cheap.
 #[inline]
@@ -79,6 +81,23 @@ impl Sampler {
         sobol_burley::sample_4d(self.index, 0, seed)
     }
 
+    /// Stream `stream` of this sample, independent of this one and of the
+    /// other streams, for a sub-path whose request count varies (a split
+    /// vertex's extra estimates, `integrators::radiance_cache`). Its requests
+    /// are numbered from 0 and its scrambles depend on the pixel and `stream`
+    /// alone, so request r of stream j is stratified across the pixel's
+    /// samples however many requests the parent or earlier streams used
+    /// (drawn from the parent, an estimate would start at a request that
+    /// varies per sample and lose the stratification).
+    #[inline]
+    pub fn fork(&self, stream: u32) -> Sampler {
+        Sampler {
+            pixel_seed: hash2(hash2(self.pixel_seed, FORK_SALT), stream),
+            index: self.index,
+            request: 0,
+        }
+    }
+
     /// Two numbers in [0, 1)², stratified together across the pixel's samples.
     #[inline]
     pub fn next_2d(&mut self) -> Vec2 {
@@ -114,6 +133,28 @@ mod tests {
         let a = Sampler::new(3, 1, 9, 17).next_4d();
         let b = Sampler::new(3, 1, 9, 17).next_2d();
         assert_eq!((a[0], a[1]), (b.x, b.y));
+    }
+
+    /// A fork's requests keep the stratification whatever the parent drew
+    /// before forking (here a per-sample varying count), and forks differ
+    /// from each other and from the parent.
+    #[test]
+    fn forks_are_stratified_and_independent() {
+        let mut seen = [false; 16];
+        for i in 0..16 {
+            let mut parent = Sampler::new(1, 0, 42, i);
+            for _ in 0..(i % 5) {
+                parent.next_4d();
+            }
+            let u = parent.fork(3).next_2d();
+            let cell = (u.x * 4.0) as usize + 4 * (u.y * 4.0) as usize;
+            assert!(!seen[cell], "cell {cell} hit twice");
+            seen[cell] = true;
+        }
+        let parent = Sampler::new(1, 0, 42, 0);
+        let a = parent.fork(0).next_1d();
+        assert_ne!(a, parent.fork(1).next_1d());
+        assert_ne!(a, Sampler::new(1, 0, 42, 0).next_1d());
     }
 
     #[test]
