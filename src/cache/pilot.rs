@@ -42,11 +42,15 @@
 //!   continuation traces a path; at a Table material it reads a record).
 //!
 //! # Decision
-//! Per material, summed over its sites: cached at the band count n ≥ 2 that
-//! minimises `Σ b_n² + Σ var S_n` when that is below `Σ V / (spp · k)` — the
-//! per-pixel variance of the k split continuations of spp pixel samples it
-//! replaces (interpolation error beyond the record noise and the time saved
-//! are left out; the first favours path tracing, the second caching). As
+//! Per material, summed over its sites: cached when `Σ b_n² + Σ var S_n`
+//! is below `Σ V / (spp · k)` — the per-pixel variance of the k split
+//! continuations of spp pixel samples it replaces — by at least
+//! [`PILOT_CONFIDENCE_Z`] standard errors of the paired site differences,
+//! at the band count n ≥ 2 with the largest such margin (interpolation
+//! error beyond the record noise and the time saved are left out; the
+//! first favours path tracing, the second caching). The site terms are
+//! noisy (b² is a product of two gathers' errors) and the best of nine
+//! sums is the luckiest: without the margin a chance low sum decides. As
 //! spp grows the comparison moves towards path tracing, so the cache still
 //! converges to the path tracer as its quality rises. Deterministic: sites
 //! are reduced in pixel order, each from its own sampler streams.
@@ -88,6 +92,14 @@ pub const PILOT_SPACING: usize = 16;
 /// image) is both too small to measure and to matter.
 pub const MIN_PILOT_SITES: usize = 8;
 
+/// Standard errors by which the cached error's site sum must fall below the
+/// path-traced one ([`PilotEstimate::margin_error`]): a one-sided test at
+/// ≈ 98 % under the normal approximation of a sum of ≥ [`MIN_PILOT_SITES`]
+/// site terms. Without it the smallest of ten noisy sums decides: the default
+/// scene cached its gold sphere at 10 bands for one seed in four (site sum
+/// 1.1e-4 against 0.8–1.6e-3 at the other seeds) and erred 7× more.
+pub const PILOT_CONFIDENCE_Z: f64 = 2.0;
+
 /// What the pilot measured for one material (sums over its sites).
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct PilotEstimate {
@@ -96,6 +108,9 @@ pub struct PilotEstimate {
     pub cached_error: [f64; MAX_BANDS],
     /// Σ V / (spp · k): the path-traced error the cache would replace.
     pub path_error: f64,
+    /// Standard error of Σ_sites (cached_n − path) per n, from the sites'
+    /// spread: `√(N/(N − 1) · Σ (d − d̄)²)`.
+    pub margin_error: [f64; MAX_BANDS],
     /// The chosen band count (None: stays path traced or split).
     pub bands: Option<usize>,
 }
@@ -192,28 +207,58 @@ pub fn run_pilot(
         })
         .collect();
     let scale = 1.0 / (f64::from(s.spp.max(1)) * f64::from(ctx.vertex_samples.max(1)));
+    let mut sums: Vec<Option<SiteSums>> = vec![None; materials.len()];
     for (site, c) in sites {
         counters.merge(&c);
         let Some(site) = site else { continue };
-        let e = out[site.material as usize].get_or_insert_with(PilotEstimate::default);
-        e.sites += 1;
-        for (a, b) in e.cached_error.iter_mut().zip(&site.cached_error) {
-            *a += b;
-        }
-        e.path_error += site.variance * scale;
+        sums[site.material as usize]
+            .get_or_insert_with(SiteSums::default)
+            .add(&site.cached_error, site.variance * scale);
     }
-    for e in out.iter_mut().flatten() {
-        // b² sums may come out negative (noise); the error is ≥ 0.
-        let best = (2..=MAX_BANDS)
-            .min_by(|&a, &b| {
-                e.cached_error[a - 1]
-                    .max(0.0)
-                    .total_cmp(&e.cached_error[b - 1].max(0.0))
-            })
-            .expect("band range is not empty");
-        e.bands = (e.cached_error[best - 1].max(0.0) < e.path_error).then_some(best);
+    for (o, s) in out.iter_mut().zip(sums) {
+        *o = s.map(SiteSums::decide);
     }
     out
+}
+
+/// A material's site sums and, for their spread, Σ d² of the paired site
+/// differences d = cached_n − path.
+#[derive(Clone, Default)]
+struct SiteSums {
+    estimate: PilotEstimate,
+    squares: [f64; MAX_BANDS],
+}
+
+impl SiteSums {
+    fn add(&mut self, cached: &[f64; MAX_BANDS], path: f64) {
+        let e = &mut self.estimate;
+        e.sites += 1;
+        e.path_error += path;
+        for ((a, q), b) in e.cached_error.iter_mut().zip(&mut self.squares).zip(cached) {
+            *a += b;
+            *q += (b - path).powi(2);
+        }
+    }
+
+    /// The module doc's decision: the paired upper bound on cached − path
+    /// per n, cached at the n that minimises it if it is below zero.
+    fn decide(self) -> PilotEstimate {
+        let mut e = self.estimate;
+        let sites = f64::from(e.sites);
+        for (n, se) in e.margin_error.iter_mut().enumerate() {
+            let sum = e.cached_error[n] - e.path_error;
+            let spread = (self.squares[n] - sum * sum / sites).max(0.0);
+            *se = (sites / (sites - 1.0).max(1.0) * spread).sqrt();
+        }
+        let bound = |n: usize| {
+            e.cached_error[n - 1] - e.path_error + PILOT_CONFIDENCE_Z * e.margin_error[n - 1]
+        };
+        let best = (2..=MAX_BANDS)
+            .min_by(|&a, &b| bound(a).total_cmp(&bound(b)))
+            .expect("band range is not empty");
+        e.bands = (bound(best) < 0.0).then_some(best);
+        e
+    }
 }
 
 /// The estimates at the camera hit of pixel (x, y), if it is a candidate's.
@@ -403,4 +448,73 @@ fn offset(settings: &RenderSettings, radius: f32, footprint: f32, bands: usize) 
     let r_min = c.quality * c.min_radius_pixels * footprint;
     let r_max = (c.max_radius_pixels * footprint / scale).max(r_min);
     0.5 * (radius / scale).min(r_max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Normal deviates from xorshift64 + Box–Muller (deterministic).
+    struct Normal(u64);
+
+    impl Normal {
+        fn uniform(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        }
+
+        fn sample(&mut self) -> f64 {
+            let (u, v) = (self.uniform(), self.uniform());
+            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        }
+    }
+
+    /// Fraction of 400 simulated materials (11 sites, the default scene's
+    /// gold sphere) cached, by the margin rule and by the bare minimum, when
+    /// each site's cached error at every n is `mean + sd · z` (independent
+    /// over n: the worst case for picking the smallest sum) against a path
+    /// error of 1.
+    fn cached_fraction(mean: f64, sd: f64) -> (f64, f64) {
+        let mut normal = Normal(0x9e37_79b9_7f4a_7c15);
+        let (mut margin, mut bare) = (0, 0);
+        let trials = 400;
+        for _ in 0..trials {
+            let mut sums = SiteSums::default();
+            for _ in 0..11 {
+                let cached: [f64; MAX_BANDS] = std::array::from_fn(|_| mean + sd * normal.sample());
+                sums.add(&cached, 1.0);
+            }
+            let bare_min = (2..=MAX_BANDS)
+                .map(|n| sums.estimate.cached_error[n - 1])
+                .fold(f64::INFINITY, f64::min);
+            bare += usize::from(bare_min < sums.estimate.path_error);
+            margin += usize::from(sums.decide().bands.is_some());
+        }
+        (margin as f64 / trials as f64, bare as f64 / trials as f64)
+    }
+
+    /// Three times the path tracer's error, site noise twice that: the
+    /// bare minimum of nine sums caches about 3/4 of such materials
+    /// (P(z < −1.1) ≈ 0.135 per n); the margin, P(z < −3.1) per n, about
+    /// 1 %. Bounds: 5 % (a binomial of 400 at 1 % exceeds it with
+    /// probability < 1e-6) and 50 % for the bare rule.
+    #[test]
+    fn pilot_does_not_cache_on_a_lucky_sum() {
+        let (margin, bare) = cached_fraction(3.0, 6.0);
+        eprintln!("cached: margin rule {margin}, bare minimum {bare}");
+        assert!(margin <= 0.05, "margin rule cached {margin}");
+        assert!(bare >= 0.5, "the bare rule should fail here: {bare}");
+    }
+
+    /// A third of the path tracer's error with site noise 0.6: the margin
+    /// rule still caches (sum 3.7 ± 2.0 below 11 − 2 · 2.0 with P ≈ 0.95 per
+    /// n, and the smallest of nine bounds decides: ≈ 1).
+    #[test]
+    fn pilot_caches_a_clear_gain() {
+        let (margin, bare) = cached_fraction(1.0 / 3.0, 0.6);
+        eprintln!("cached: margin rule {margin}, bare minimum {bare}");
+        assert!(margin >= 0.95, "margin rule cached only {margin}");
+    }
 }
