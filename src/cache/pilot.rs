@@ -99,6 +99,13 @@ pub const MIN_PILOT_SITES: usize = 8;
 /// scene cached its gold sphere at 10 bands for one seed in four (site sum
 /// 1.1e-4 against 0.8–1.6e-3 at the other seeds) and erred 7× more.
 pub const PILOT_CONFIDENCE_Z: f64 = 2.0;
+/// Independent record gathers per pilot site: each estimate is the mean of
+/// its two-gather form over their pairs. 3 and 4 (+0.1 s on the rough-metal
+/// room) changed the decisions without a gain that cleared the seeds'
+/// spread (rough-metal room relMSE over seeds 0–3, mean 7.5 / 7.0 / 7.6e-4
+/// at 2 / 3 / 4; bevy 2.3 / 2.1 / 2.1e-3), and at 3 the 128² metal-room
+/// test caches its red wall instead of its back wall and gains 8 %, not 22 %.
+pub const PILOT_GATHERS: usize = 2;
 
 /// What the pilot measured for one material (sums over its sites).
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
@@ -305,18 +312,19 @@ fn measure_site(
     let fi = projector.project(brdf, wo, even[index]);
     let footprint = pixel_footprint(ctx.camera, x, y, hit.p, ng);
     let mut scratch = RadianceScratch::default();
-    // Two independent gathers A and B (module doc).
-    let mut truth = [[0.0f64; 3]; 2];
-    let mut first = [[0.0f64; 3]; 2];
-    let mut weighted = [vec![[0.0f64; 3]; m * n], vec![[0.0f64; 3]; m * n]];
-    let mut radiance = [vec![Rgb::ZERO; m * n], vec![Rgb::ZERO; m * n]];
+    // PILOT_GATHERS independent gathers (module doc).
+    const G: usize = PILOT_GATHERS;
+    let mut truth = [[0.0f64; 3]; G];
+    let mut first = [[0.0f64; 3]; G];
+    let mut weighted: [Vec<[f64; 3]>; G] = std::array::from_fn(|_| vec![[0.0f64; 3]; m * n]);
+    let mut radiance: [Vec<Rgb>; G] = std::array::from_fn(|_| vec![Rgb::ZERO; m * n]);
     // (f − c)² cos / p at gather A's directions, zero where the final pass's
     // continuation would read a record (the first hit's material is a
     // Table one) instead of tracing a path.
     let mut noise_weight = vec![[0.0f64; 3]; m * n];
     // Shaded values per gather, channel, band count and offset (0: none).
-    let mut shaded = [[[[0.0f64; 5]; MAX_BANDS]; 3]; 2];
-    for g in 0..2 {
+    let mut shaded = [[[[0.0f64; 5]; MAX_BANDS]; 3]; G];
+    for g in 0..G {
         let key = hash2(DOMAIN_PILOT, hash2(pixel, g as u32));
         let query = RadianceGatherQuery {
             p: hit.p,
@@ -403,32 +411,44 @@ fn measure_site(
             }
         }
     }
+    // Every estimate below is the mean over the gathers' pairs (A, B) of
+    // the two-gather estimate (a U-statistic: unbiased as each pair's term).
+    let pairs: Vec<(usize, usize)> = (0..G)
+        .flat_map(|a| (a + 1..G).map(move |b| (a, b)))
+        .collect();
+    let per_pair = 1.0 / pairs.len() as f64;
     let mut cached_error = [0.0f64; MAX_BANDS];
-    for (band, e) in cached_error.iter_mut().enumerate() {
+    let mut variance = 0.0f64;
+    let mut field = [0.0f64; 3];
+    for &(ga, gb) in &pairs {
+        for (band, e) in cached_error.iter_mut().enumerate() {
+            for ch in 0..3 {
+                let (a, b) = (&shaded[ga][ch][band], &shaded[gb][ch][band]);
+                // Truncation error² from independent gathers, plus the
+                // record's noise at the typical lookup offset (the mean of
+                // its four).
+                let bias2 = (truth[ga][ch] - a[0]) * (truth[gb][ch] - b[0]);
+                let noise = (1..5).map(|o| (a[o] - b[o]).powi(2)).sum::<f64>() / 8.0;
+                *e += per_pair * (bias2 + noise);
+            }
+        }
         for ch in 0..3 {
-            let (a, b) = (&shaded[0][ch][band], &shaded[1][ch][band]);
-            // Truncation error² from independent gathers, plus the record's
-            // noise at the typical lookup offset (the mean of its four).
-            let bias2 = (truth[0][ch] - a[0]) * (truth[1][ch] - b[0]);
-            let noise = (1..5).map(|o| (a[o] - b[o]).powi(2)).sum::<f64>() / 8.0;
-            *e += bias2 + noise;
+            let second: f64 = (0..m * n)
+                .map(|c| cell * weighted[ga][c][ch] * weighted[gb][c][ch])
+                .sum();
+            field[ch] += per_pair * (second - first[ga][ch] * first[gb][ch]);
+            // The continuation's own noise where it traces a path: per cell
+            // σ² ≈ ½ (L_A − L_B)².
+            variance += per_pair
+                * (0..m * n)
+                    .map(|c| {
+                        let d = f64::from(radiance[ga][c][ch] - radiance[gb][c][ch]);
+                        cell * 0.5 * d * d * noise_weight[c][ch]
+                    })
+                    .sum::<f64>();
         }
     }
-    let mut variance = 0.0f64;
-    for ch in 0..3 {
-        let second: f64 = (0..m * n)
-            .map(|c| cell * weighted[0][c][ch] * weighted[1][c][ch])
-            .sum();
-        variance += (second - first[0][ch] * first[1][ch]).max(0.0);
-        // The continuation's own noise where it traces a path: per cell
-        // σ² ≈ ½ (L_A − L_B)² from the two gathers.
-        variance += (0..m * n)
-            .map(|c| {
-                let d = f64::from(radiance[0][c][ch] - radiance[1][c][ch]);
-                cell * 0.5 * d * d * noise_weight[c][ch]
-            })
-            .sum::<f64>();
-    }
+    variance += field.iter().map(|v| v.max(0.0)).sum::<f64>();
     Some(SiteEstimate {
         material: hit.material,
         cached_error,
