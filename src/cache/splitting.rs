@@ -65,10 +65,12 @@
 //! Σ_i σ_i² A_i,1 A_i,2 from the two replicates (independent given the
 //! cache); Σ σ_i² A_i² would count twice the sampling spread of A_i, which
 //! e_1 − e_2 already sees as spatial variation of the frozen records. V
-//! holds n times it per sample. Still missing: interpolation bias, which
-//! no pilot measures without the answer. Where it dominates (glossy_floor's
-//! floor reflecting its walls) the pilot still splits more than pays
-//! (README, known issues), so `--vertex-samples auto` is opt-in.
+//! holds n times it per sample. Still missing: interpolation bias (it
+//! would take fresh gathers at the pilot's vertices to compare against)
+//! and any correlation between records' errors. glossy_floor's floor,
+//! reflecting its walls, has k-independent error the model does not see
+//! (its record term is 3.6e-5 of ≈ 1.7e-4): the pilot splits more than
+//! pays there (README, known issues), so `--vertex-samples auto` is opt-in.
 
 use glam::Vec2;
 use rayon::prelude::*;
