@@ -67,6 +67,10 @@ pub struct ValidateArgs {
     /// Cache integrators to measure (comma-separated), each at --spp.
     #[arg(long, value_enum, value_delimiter = ',', default_values_t = [IntegratorKind::IrradianceCache, IntegratorKind::RadianceCache])]
     pub caches: Vec<IntegratorKind>,
+    /// Render every run at N seeds (--seed, --seed + 1, …) and report each
+    /// metric's median over them, the mean time, and the relMSE per seed.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub seeds: u32,
     #[command(flatten)]
     pub options: RenderOptions,
     /// Side-by-side PNG: reference, path tracer at about the cache's time, the

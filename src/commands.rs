@@ -758,6 +758,13 @@ fn validate_command(args: &crate::cli::ValidateArgs) -> Result<(), Error> {
             "--path-spp needs one or more counts >= 1".into(),
         ));
     }
+    if !(1..=crate::validate::MAX_SEEDS).contains(&args.seeds) {
+        return Err(Error::Usage(format!(
+            "--seeds {} out of range 1..={}",
+            args.seeds,
+            crate::validate::MAX_SEEDS
+        )));
+    }
     if args
         .caches
         .contains(&crate::integrators::IntegratorKind::Path)
@@ -796,6 +803,7 @@ fn validate_command(args: &crate::cli::ValidateArgs) -> Result<(), Error> {
         args.reference_spp,
         &args.path_spp,
         &args.caches,
+        args.seeds,
     );
     if let Some(p) = &args.png {
         if let Some((w, h, rgb)) = v.side_by_side(args.exposure) {

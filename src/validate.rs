@@ -12,6 +12,15 @@
 //! The reference is `--reference REF.exr` or a path-traced image at
 //! `--reference-spp` (default [`DEFAULT_REFERENCE_SPP`]); a noisy reference
 //! adds its own relMSE to every row (the path tracer's rows show it).
+//!
+//! Seeds (`--seeds N`): every run is repeated at seeds s, s + 1, …, s + N − 1
+//! and reported by the median of each metric over them and the mean time;
+//! the equal-error speed-up compares medians. Scenes lit through sharp
+//! speculars have heavy-tailed errors (one sample of a sun glint can
+//! dominate a whole image's relMSE), so one seed's speed-up is a draw from
+//! a wide distribution and the mean over a few seeds is dominated by its
+//! rarest draw; the median is the render a user typically gets. The
+//! per-seed relMSEs are printed too.
 
 use std::time::Instant;
 
@@ -26,16 +35,23 @@ use crate::settings::RenderSettings;
 
 /// Path-tracer spp of the comparison runs.
 pub const DEFAULT_PATH_SPP: [u32; 5] = [16, 32, 64, 128, 256];
+/// Most seeds `--seeds` takes.
+pub const MAX_SEEDS: u32 = 64;
 /// spp of the path-traced reference when none is given.
 pub const DEFAULT_REFERENCE_SPP: u32 = 2048;
 
-/// One render and its error.
+/// One configuration's renders (one per seed) and their error.
 #[derive(Clone, Debug)]
 pub struct Run {
     pub integrator: IntegratorKind,
     pub spp: u32,
+    /// Mean over the seeds.
     pub seconds: f64,
+    /// Each metric's median over the seeds (module doc).
     pub metrics: Metrics,
+    /// relMSE at each seed, in seed order.
+    pub relmse_per_seed: Vec<f64>,
+    /// The first seed's image.
     pub image: Image,
 }
 
@@ -57,6 +73,8 @@ pub struct Validation {
     pub reference_seconds: Option<f64>,
     pub path: Vec<Run>,
     pub caches: Vec<CacheRun>,
+    /// Seeds per run (module doc).
+    pub seeds: u32,
 }
 
 fn run(
@@ -64,17 +82,41 @@ fn run(
     camera: &PerspectiveCamera,
     settings: &RenderSettings,
     reference: &Image,
+    seeds: u32,
 ) -> Run {
-    let start = Instant::now();
-    let out = render_with(scene, camera, settings, false);
-    let seconds = start.elapsed().as_secs_f64();
-    let metrics = compare(&out.image, reference).expect("same size by construction");
+    let mut seconds = 0.0;
+    let mut metrics: Vec<Metrics> = Vec::new();
+    let mut image = None;
+    for k in 0..u64::from(seeds.max(1)) {
+        let s = RenderSettings {
+            seed: settings.seed.wrapping_add(k),
+            ..settings.clone()
+        };
+        let start = Instant::now();
+        let out = render_with(scene, camera, &s, false);
+        seconds += start.elapsed().as_secs_f64();
+        metrics.push(compare(&out.image, reference).expect("same size by construction"));
+        image.get_or_insert(out.image);
+    }
+    let of = |f: fn(&Metrics) -> f64| median(&metrics.iter().map(f).collect::<Vec<_>>());
+    let flips: Vec<f64> = metrics.iter().filter_map(|m| m.flip).collect();
+    let first = &metrics[0];
     Run {
         integrator: settings.integrator,
         spp: settings.spp,
-        seconds,
-        metrics,
-        image: out.image,
+        seconds: seconds / metrics.len() as f64,
+        metrics: Metrics {
+            rmse: of(|m| m.rmse),
+            relmse: of(|m| m.relmse),
+            mean_lum_test: of(|m| m.mean_lum_test),
+            mean_lum_ref: first.mean_lum_ref,
+            lum_ratio: of(|m| m.lum_ratio),
+            flip: (!flips.is_empty()).then(|| median(&flips)),
+            width: first.width,
+            height: first.height,
+        },
+        relmse_per_seed: metrics.iter().map(|m| m.relmse).collect(),
+        image: image.expect("at least one seed"),
     }
 }
 
@@ -112,8 +154,21 @@ pub fn equal_error_seconds(path: &[(f64, f64)], relmse: f64) -> Option<(f64, boo
     }
 }
 
+/// Median of `v` (the mean of the middle two for an even count); NaN if empty.
+fn median(v: &[f64]) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
 /// Render the reference (unless given), the path tracer at `path_spp` and
-/// each cache integrator at `settings`' spp.
+/// each cache integrator at `settings`' spp, each at `seeds` seeds from
+/// `settings.seed` on.
+#[allow(clippy::too_many_arguments)]
 pub fn validate(
     scene: &Scene,
     camera: &PerspectiveCamera,
@@ -122,6 +177,7 @@ pub fn validate(
     reference_spp: u32,
     path_spp: &[u32],
     caches: &[IntegratorKind],
+    seeds: u32,
 ) -> Validation {
     let (reference, reference_description, reference_seconds) = match reference {
         Some((image, name)) => (image, name, None),
@@ -129,7 +185,8 @@ pub fn validate(
             let s = RenderSettings {
                 integrator: IntegratorKind::Path,
                 spp: reference_spp,
-                // A different seed: the reference's noise is independent of the runs'.
+                // A different seed: the reference's noise is independent of the
+                // runs' (they use at most MAX_SEEDS seeds from `settings.seed`).
                 seed: settings.seed.wrapping_add(0x5eed),
                 ..settings.clone()
             };
@@ -150,7 +207,7 @@ pub fn validate(
                 spp,
                 ..settings.clone()
             };
-            run(scene, camera, &s, &reference)
+            run(scene, camera, &s, &reference, seeds)
         })
         .collect();
     let curve: Vec<(f64, f64)> = path.iter().map(|r| (r.seconds, r.metrics.relmse)).collect();
@@ -161,7 +218,7 @@ pub fn validate(
                 integrator: kind,
                 ..settings.clone()
             };
-            let run = run(scene, camera, &s, &reference);
+            let run = run(scene, camera, &s, &reference, seeds);
             let (path_seconds, extrapolated) =
                 equal_error_seconds(&curve, run.metrics.relmse).unwrap_or((f64::NAN, true));
             CacheRun {
@@ -178,27 +235,31 @@ pub fn validate(
         reference_seconds,
         path,
         caches,
+        seeds: seeds.max(1),
     }
 }
 
 impl Validation {
-    fn metrics_json(m: &Metrics) -> serde_json::Value {
-        json!({"relmse": m.relmse, "rmse": m.rmse, "flip": m.flip, "lum_ratio": m.lum_ratio})
+    fn metrics_json(r: &Run) -> serde_json::Value {
+        let m = &r.metrics;
+        json!({"relmse": m.relmse, "rmse": m.rmse, "flip": m.flip, "lum_ratio": m.lum_ratio,
+               "relmse_per_seed": r.relmse_per_seed})
     }
 
     /// One JSON object (the `--json` output).
     pub fn to_json(&self) -> serde_json::Value {
         json!({
+            "seeds": self.seeds,
             "reference": self.reference_description,
             "reference_seconds": self.reference_seconds,
             "path": self.path.iter().map(|r| {
-                let mut v = Self::metrics_json(&r.metrics);
+                let mut v = Self::metrics_json(r);
                 v["spp"] = json!(r.spp);
                 v["seconds"] = json!(r.seconds);
                 v
             }).collect::<Vec<_>>(),
             "caches": self.caches.iter().map(|c| {
-                let mut v = Self::metrics_json(&c.run.metrics);
+                let mut v = Self::metrics_json(&c.run);
                 v["integrator"] = json!(c.run.integrator.name());
                 v["spp"] = json!(c.run.spp);
                 v["seconds"] = json!(c.run.seconds);
@@ -246,6 +307,13 @@ impl Validation {
 impl std::fmt::Display for Validation {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(f, "reference: {}", self.reference_description)?;
+        if self.seeds > 1 {
+            writeln!(
+                f,
+                "medians over {} seeds (seconds: means); relMSE per seed below",
+                self.seeds
+            )?;
+        }
         writeln!(
             f,
             "{:<18} {:>6} {:>9} {:>11} {:>9} {:>8}",
@@ -269,6 +337,22 @@ impl std::fmt::Display for Validation {
         for c in &self.caches {
             row(f, &c.run)?;
         }
+        if self.seeds > 1 {
+            for r in self.path.iter().chain(self.caches.iter().map(|c| &c.run)) {
+                let list: Vec<String> = r
+                    .relmse_per_seed
+                    .iter()
+                    .map(|e| format!("{e:.3e}"))
+                    .collect();
+                writeln!(
+                    f,
+                    "{:<18} {:>6}  {}",
+                    r.integrator.name(),
+                    r.spp,
+                    list.join(" ")
+                )?;
+            }
+        }
         for c in &self.caches {
             writeln!(
                 f,
@@ -290,6 +374,13 @@ impl std::fmt::Display for Validation {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn median_of_odd_and_even_counts() {
+        assert_eq!(median(&[3.0, 1.0, 146.0]), 3.0);
+        assert_eq!(median(&[4.0, 1.0, 2.0, 146.0]), 3.0);
+        assert!(median(&[]).is_nan());
+    }
 
     #[test]
     fn equal_error_interpolates_and_extrapolates() {

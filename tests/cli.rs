@@ -320,6 +320,86 @@ fn compare_reports_json_and_rejects_mismatched_sizes() {
     );
 }
 
+/// `validate --seeds N` renders every run at seeds s … s + N − 1 and reports
+/// each relMSE's median and the per-seed values, which are those of
+/// single-seed runs (same seed, same image); `--seeds 0` is a usage error.
+#[test]
+fn validate_over_seeds_reports_medians_of_real_runs() {
+    let dir = temp_dir("validate");
+    let scene = repo("scenes/cbox_glossy/cbox.gltf");
+    let reference = dir.join("ref.exr");
+    let r = radcache(&[
+        "render",
+        &scene,
+        "-o",
+        reference.to_str().unwrap(),
+        "--spp",
+        "16",
+        "--width",
+        "24",
+        "--seed",
+        "99",
+        "--quiet",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let validate = |seed: &str, seeds: &str| -> serde_json::Value {
+        let o = radcache(&[
+            "validate",
+            &scene,
+            "--reference",
+            reference.to_str().unwrap(),
+            "--width",
+            "24",
+            "--spp",
+            "2",
+            "--path-spp",
+            "2,4",
+            "--caches",
+            "radiance-cache",
+            "--seed",
+            seed,
+            "--seeds",
+            seeds,
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let three = validate("0", "3");
+    assert_eq!(three["seeds"], 3);
+    let runs: Vec<&serde_json::Value> = three["path"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .chain(three["caches"].as_array().unwrap())
+        .collect();
+    assert_eq!(runs.len(), 3);
+    for run in &runs {
+        let mut e: Vec<f64> = run["relmse_per_seed"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert_eq!(e.len(), 3, "{run}");
+        // The seeds' images differ, so their errors do.
+        assert!(e[0] != e[1] && e[1] != e[2], "{e:?}");
+        e.sort_by(f64::total_cmp);
+        assert_eq!(run["relmse"].as_f64().unwrap(), e[1], "median of {e:?}");
+    }
+    // The third seed's figures are a single-seed run at that seed.
+    let single = validate("2", "1");
+    for (key, i) in [("path", 1), ("caches", 0)] {
+        assert_eq!(
+            single[key][i]["relmse"], three[key][i]["relmse_per_seed"][2],
+            "{key}"
+        );
+    }
+    let bad = radcache(&["validate", &scene, "--seeds", "0"]);
+    assert!(!bad.status.success());
+    assert!(stderr(&bad).contains("--seeds"), "{}", stderr(&bad));
+}
+
 /// `radcache hsh accuracy --json` prints the documented object; a bad band count
 /// is a one-line error.
 #[test]
