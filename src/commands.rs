@@ -15,8 +15,8 @@ use crate::compare;
 use crate::error::Error;
 use crate::image_io::{self, atomic_write};
 use crate::integrators::render_with_report;
-use crate::lights::environment::EnvironmentMap;
-use crate::lights::Environment;
+use crate::scene::lights::environment::EnvironmentMap;
+use crate::scene::lights::Environment;
 use crate::scene::{self, LibraryLocation, Scene, SceneOptions};
 use crate::settings::RenderSettings;
 
@@ -89,7 +89,7 @@ fn check_output(path: &Path, extension: &str) -> Result<(), Error> {
 pub struct Prepared {
     pub scene: Scene,
     pub settings: RenderSettings,
-    pub camera: crate::camera::PerspectiveCamera,
+    pub camera: crate::scene::camera::PerspectiveCamera,
     pub load_seconds: f64,
 }
 

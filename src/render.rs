@@ -33,7 +33,7 @@ use glam::Vec2;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
-use crate::camera::PerspectiveCamera;
+use crate::scene::camera::PerspectiveCamera;
 use crate::color::Rgb;
 use crate::film::PixelAccumulator;
 use crate::image_io::Image;

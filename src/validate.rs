@@ -26,7 +26,7 @@ use std::time::Instant;
 
 use serde_json::json;
 
-use crate::camera::PerspectiveCamera;
+use crate::scene::camera::PerspectiveCamera;
 use crate::compare::{compare, heatmap, Metrics};
 use crate::image_io::Image;
 use crate::integrators::{render_with, IntegratorKind};

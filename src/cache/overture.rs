@@ -30,7 +30,7 @@ use std::time::Instant;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::camera::PerspectiveCamera;
+use crate::scene::camera::PerspectiveCamera;
 use crate::math::sampler::hash2;
 use crate::scene::Scene;
 use crate::settings::{RenderSettings, TILE_SIZE};

@@ -71,7 +71,7 @@ use super::radiance_gather::{
 };
 use crate::brdf::hsh_table::{is_isotropic, is_mirror_symmetric, PointProjector};
 use crate::brdf::AnyBrdf;
-use crate::camera::PerspectiveCamera;
+use crate::scene::camera::PerspectiveCamera;
 use crate::color::Rgb;
 use crate::geometry::spawn_ray;
 use crate::hsh::{MAX_BANDS, MAX_COEFFICIENTS};

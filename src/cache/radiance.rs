@@ -82,7 +82,7 @@ use glam::{Vec2, Vec3};
 
 use super::envelope::LambertianEnvelope;
 use crate::brdf::hsh_table::HshBrdfTable;
-use crate::camera::PerspectiveCamera;
+use crate::scene::camera::PerspectiveCamera;
 use crate::color::Rgb;
 use crate::hsh::{rotation_between, RgbCoefficients, Rotation, MAX_BANDS};
 use crate::math::sampler::hash2;

@@ -76,7 +76,7 @@ use glam::Vec2;
 use rayon::prelude::*;
 
 use crate::cache::radiance::RadianceRecord;
-use crate::camera::PerspectiveCamera;
+use crate::scene::camera::PerspectiveCamera;
 use crate::color::Rgb;
 use crate::integrators::path::{trace_camera, Split, Vertex};
 use crate::integrators::radiance_cache::RadianceCacheIntegrator;

@@ -18,7 +18,7 @@ use std::time::Instant;
 use super::path::{trace_camera, PathParams, Split, Vertex};
 use crate::cache::overture::{fill, FillReport};
 use crate::cache::{lambertian_part, IrradianceCache, LookupCounters, Metric};
-use crate::camera::PerspectiveCamera;
+use crate::scene::camera::PerspectiveCamera;
 use crate::color::Rgb;
 use crate::geometry::Ray;
 use crate::math::Sampler;

@@ -9,7 +9,7 @@ pub mod irradiance_cache;
 pub mod path;
 pub mod radiance_cache;
 
-use crate::camera::PerspectiveCamera;
+use crate::scene::camera::PerspectiveCamera;
 use crate::color::Rgb;
 use crate::geometry::Ray;
 use crate::math::Sampler;

@@ -22,7 +22,7 @@ use glam::{Vec2, Vec3};
 use crate::brdf::AnyBrdf;
 use crate::color::Rgb;
 use crate::geometry::{spawn_ray, Ray, SurfaceHit};
-use crate::lights::emission_at;
+use crate::scene::lights::emission_at;
 use crate::math::{power_heuristic, Frame, Sampler};
 use crate::scene::description::Material;
 use crate::scene::Scene;

@@ -66,7 +66,7 @@ use crate::cache::splitting::{
     choose_vertex_samples, SplitEstimate, SplitPrediction, SplittingReport,
 };
 use crate::cache::Metric;
-use crate::camera::PerspectiveCamera;
+use crate::scene::camera::PerspectiveCamera;
 use crate::color::Rgb;
 use crate::geometry::Ray;
 use crate::math::Sampler;

@@ -2,9 +2,11 @@
 //! renderer-ready [`Scene`] adds the acceleration structure, the lights and the
 //! scene bounds, and answers ray queries with full [`SurfaceHit`]s.
 
+pub mod camera;
 pub mod description;
 pub mod error;
 pub mod gltf;
+pub mod lights;
 pub mod material;
 pub mod texture;
 pub mod toml_scene;
@@ -15,10 +17,10 @@ use std::time::Instant;
 use glam::Vec3;
 
 use crate::accel::Accel;
-use crate::camera::PerspectiveCamera;
+use crate::scene::camera::PerspectiveCamera;
 use crate::color::Rgb;
 use crate::geometry::{Ray, SurfaceHit};
-use crate::lights::{Environment, LightSet};
+use crate::scene::lights::{Environment, LightSet};
 use crate::math::Frame;
 
 use description::{Camera, LoadStats, Material, SceneDescription, TriangleMesh};
