@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
-use crate::integrators::IntegratorKind;
+use crate::settings::IntegratorKind;
 use crate::settings;
 
 /// radcache: glossy global illumination by HSH radiance caching, validated

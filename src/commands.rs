@@ -151,7 +151,7 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
             // Only the radiance cache reads the bound materials' HSH tables.
             load_tables: matches!(
                 options.integrator,
-                crate::integrators::IntegratorKind::RadianceCache
+                crate::settings::IntegratorKind::RadianceCache
             ),
         },
         environment,
@@ -767,7 +767,7 @@ fn validate_command(args: &crate::cli::ValidateArgs) -> Result<(), Error> {
     }
     if args
         .caches
-        .contains(&crate::integrators::IntegratorKind::Path)
+        .contains(&crate::settings::IntegratorKind::Path)
     {
         return Err(Error::Usage("--caches takes cache integrators only".into()));
     }

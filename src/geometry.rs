@@ -139,3 +139,22 @@ mod tests {
         }
     }
 }
+
+/// Shading frame and geometric normal of a hit, flipped toward the incoming ray
+/// for double-sided materials (the path tracer's rule).
+#[inline]
+pub fn shading_frame(hit: &SurfaceHit, double_sided: bool) -> (Frame, Vec3) {
+    if double_sided && !hit.front_face {
+        let f = hit.shading;
+        (
+            Frame {
+                t: f.t,
+                b: -f.b,
+                n: -f.n,
+            },
+            -hit.ng,
+        )
+    } else {
+        (hit.shading, hit.ng)
+    }
+}

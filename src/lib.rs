@@ -23,4 +23,5 @@ pub mod render;
 pub mod scene;
 pub mod settings;
 pub mod stats;
+pub mod transport;
 pub mod validate;

@@ -36,13 +36,19 @@ use rayon::prelude::*;
 use crate::scene::camera::PerspectiveCamera;
 use crate::color::Rgb;
 use crate::film::PixelAccumulator;
+use crate::geometry::Ray;
 use crate::image_io::Image;
-use crate::integrators::path::primary_surface_emission;
-use crate::integrators::Integrator;
+use crate::transport::primary_surface_emission;
 use crate::math::Sampler;
 use crate::scene::Scene;
 use crate::settings::{RenderSettings, TILE_SIZE};
 use crate::stats::Counters;
+
+/// Estimates the radiance arriving along a camera ray.
+pub trait Integrator: Sync {
+    /// Radiance along `ray` (one sample); `sampler` is this pixel sample's stream.
+    fn li(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, counters: &mut Counters) -> Rgb;
+}
 
 /// Sampler domain of camera paths (other passes, e.g. cache gathers, use others).
 pub const DOMAIN_CAMERA: u32 = 0;

@@ -1,8 +1,6 @@
 //! Render settings and their defaults — the one place each default lives; the
 //! CLI help and the README quote these constants.
 
-use crate::integrators::IntegratorKind;
-
 /// Default image width in pixels (the reference scenes are 256 × 256).
 pub const DEFAULT_WIDTH: usize = 256;
 /// Default samples per pixel.
@@ -363,5 +361,29 @@ impl RenderSettings {
             return Err("cache overture spacings must be non-empty and >= 1".to_string());
         }
         Ok(())
+    }
+}
+
+/// The integrators selectable on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IntegratorKind {
+    /// Reference path tracer: next-event estimation with MIS, Russian roulette.
+    #[default]
+    Path,
+    /// Irradiance cache with Ward–Heckbert gradients (diffuse indirect from records).
+    IrradianceCache,
+    /// HSH radiance cache: glossy and diffuse indirect light from rotated, interpolated records.
+    RadianceCache,
+}
+
+impl IntegratorKind {
+    /// CLI name.
+    pub fn name(self) -> &'static str {
+        match self {
+            IntegratorKind::Path => "path",
+            IntegratorKind::IrradianceCache => "irradiance-cache",
+            IntegratorKind::RadianceCache => "radiance-cache",
+        }
     }
 }

@@ -29,7 +29,8 @@ use serde_json::json;
 use crate::scene::camera::PerspectiveCamera;
 use crate::compare::{compare, heatmap, Metrics};
 use crate::image_io::Image;
-use crate::integrators::{render_with, IntegratorKind};
+use crate::integrators::render_with;
+use crate::settings::IntegratorKind;
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
 

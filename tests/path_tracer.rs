@@ -378,7 +378,7 @@ fn emitter_edge_samples_lower_silhouette_error() {
                 let p = glam::Vec2::new(x + (gx as f32 + 0.5) / 64.0, y + (gy as f32 + 0.5) / 64.0);
                 let ray = camera.generate_ray(p);
                 truth += f64::from(
-                    radcache::integrators::path::primary_surface_emission(&scene, &ray)[0],
+                    radcache::transport::primary_surface_emission(&scene, &ray)[0],
                 );
             }
         }

@@ -17,8 +17,9 @@ use radcache::cache::radiance_gather::{
 use radcache::color::Rgb;
 use radcache::compare::compare;
 use radcache::hsh::RgbCoefficients;
-use radcache::integrators::path::PathParams;
-use radcache::integrators::{render_with, render_with_report, IntegratorKind};
+use radcache::transport::PathParams;
+use radcache::integrators::{render_with, render_with_report};
+use radcache::settings::IntegratorKind;
 use radcache::math::Frame;
 use radcache::scene::description::{Material, PunctualLight};
 use radcache::scene::{Scene, SceneOptions};
@@ -741,7 +742,7 @@ fn envelope_split_serves_a_glossy_conductor() {
     );
 }
 
-/// A signed remainder (`Split::signed`, the lower-envelope split) continues
+/// A signed remainder (`CachedPart::signed`, the lower-envelope split) continues
 /// with f_r − c even where that is negative in every channel. With the
 /// sample streams fixed and Russian roulette off, each path's radiance is
 /// affine in c (NEE and emission weights do not depend on it, the
@@ -754,7 +755,7 @@ fn envelope_split_serves_a_glossy_conductor() {
 /// the second difference the whole indirect light of S(0).
 #[test]
 fn signed_remainder_continues_with_negative_throughput() {
-    use radcache::integrators::path::{trace_camera, Split};
+    use radcache::transport::{trace_camera, CachedPart};
     use radcache::math::Sampler;
     let scene = default_scene();
     let camera = scene.camera(None, 32, 32).unwrap();
@@ -769,12 +770,12 @@ fn signed_remainder_continues_with_negative_throughput() {
                 let ray = camera.generate_ray(glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
                 for i in 0..64 {
                     let mut sampler = Sampler::new(3, 0, (y * 32 + x) as u32, i);
-                    let hook = |v: &radcache::integrators::path::Vertex,
+                    let hook = |v: &radcache::transport::Vertex,
                                 _: &mut Sampler,
                                 _: &mut Counters| {
-                        (v.depth == 1).then_some(Split {
+                        (v.depth == 1).then_some(CachedPart {
                             signed: true,
-                            ..Split::cached(Rgb::ZERO, Rgb::splat(c), false)
+                            ..CachedPart::cached(Rgb::ZERO, Rgb::splat(c), false)
                         })
                     };
                     let l = trace_camera(

@@ -43,7 +43,7 @@ use crate::math::{Frame, Sampler};
 use crate::scene::Scene;
 use crate::stats::Counters;
 
-use crate::integrators::path::{trace_unsplit, PathParams, PathState};
+use crate::transport::{trace_uncached, PathParams, PathState};
 
 /// Sampler domain of gather rays (the camera uses `render::DOMAIN_CAMERA` = 0).
 pub const DOMAIN_GATHER: u32 = 0x6761_7468;
@@ -122,7 +122,7 @@ pub fn gather(
                 prev_p: q.p,
                 depth: q.depth + 1,
             };
-            let (l, t) = trace_unsplit(scene, params, ray, state, &mut sampler, counters);
+            let (l, t) = trace_uncached(scene, params, ray, state, &mut sampler, counters);
             let l = if l.is_finite() { l } else { Rgb::ZERO };
             scratch.radiance.push(l);
             scratch.distance.push(t);

@@ -38,7 +38,8 @@ use crate::stats::Counters;
 
 use super::gather::{gather, GatherQuery, GatherScratch};
 use super::{lambertian_part, IrradianceCache, IrradianceRecord, Metric, MIN_WEIGHT};
-use crate::integrators::path::{shading_frame, PathParams};
+use crate::geometry::shading_frame;
+use crate::transport::PathParams;
 
 /// What filling cost, per pass.
 #[derive(Clone, Debug, Default, serde::Serialize)]

@@ -99,7 +99,8 @@ use super::radiance_gather::{
     HORIZON_SECTORS,
 };
 use super::{Metric, SphereIndex, MIN_WEIGHT};
-use crate::integrators::path::{shading_frame, PathParams};
+use crate::geometry::shading_frame;
+use crate::transport::PathParams;
 
 /// Sampler domain of the overture's depth-2 probe rays.
 pub const DOMAIN_PROBE: u32 = 0x7072_6f62;

@@ -69,7 +69,7 @@ use crate::scene::Scene;
 use crate::stats::Counters;
 
 use super::gather::{DOMAIN_GATHER, RADIUS_MAX_THETA_DEGREES};
-use crate::integrators::path::{trace_unsplit, PathParams, PathState};
+use crate::transport::{trace_uncached, PathParams, PathState};
 
 /// Boundary integrals A (θ boundaries) and B (φ boundaries) of one M × N
 /// grid for the basis functions of `bands` bands (module doc), local xy
@@ -600,7 +600,7 @@ pub fn gather_radiance<const N2: usize>(
                 prev_p: q.p,
                 depth: q.depth + 1,
             };
-            let (l, t) = trace_unsplit(scene, params, ray, state, &mut sampler, counters);
+            let (l, t) = trace_uncached(scene, params, ray, state, &mut sampler, counters);
             let l = if l.is_finite() { l } else { Rgb::ZERO };
             scratch.radiance.push(l);
             scratch.distance.push(t);

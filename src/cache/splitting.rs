@@ -78,7 +78,7 @@ use rayon::prelude::*;
 use crate::cache::radiance::RadianceRecord;
 use crate::scene::camera::PerspectiveCamera;
 use crate::color::Rgb;
-use crate::integrators::path::{trace_camera, Split, Vertex};
+use crate::transport::{trace_camera, CachedPart, Vertex};
 use crate::integrators::radiance_cache::RadianceCacheIntegrator;
 use crate::math::Sampler;
 use crate::scene::Scene;
@@ -245,7 +245,7 @@ pub fn choose_vertex_samples(
                 let hook = |v: &Vertex, s: &mut Sampler, c: &mut Counters| {
                     // A continuation's cached vertex: its part of the sample
                     // is v.beta · radiance / 2 (the mean of two extras).
-                    let deep = |v: &Vertex, split: &Split| {
+                    let deep = |v: &Vertex, split: &CachedPart| {
                         if integrator.record_weights(v, &mut weights) {
                             let a = v.beta * split.radiance * 0.5;
                             shares.extend(weights.iter().map(|&(i, w)| (i, replicate, a * w)));

@@ -15,7 +15,7 @@
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 
-use super::path::{trace_camera, PathParams, Split, Vertex};
+use crate::transport::{trace_camera, PathParams, CachedPart, Vertex};
 use crate::cache::overture::{fill, FillReport};
 use crate::cache::{lambertian_part, IrradianceCache, LookupCounters, Metric};
 use crate::scene::camera::PerspectiveCamera;
@@ -27,7 +27,7 @@ use crate::scene::Scene;
 use crate::settings::RenderSettings;
 use crate::stats::Counters;
 
-use super::Integrator;
+use crate::render::Integrator;
 
 /// Final-pass integrator reading a filled cache.
 pub struct IrradianceCacheIntegrator<'a> {
@@ -47,7 +47,7 @@ impl Integrator for IrradianceCacheIntegrator<'_> {
             let (lambertian, exact) = lambertian_part(v.brdf, v.wo)?;
             let e = self.cache.lookup(v.hit.p, v.frame.n, &self.metric);
             self.lookups.count(e.is_some());
-            Some(Split::cached(lambertian * e?, lambertian, exact).ending(scene))
+            Some(CachedPart::cached(lambertian * e?, lambertian, exact).ending(scene))
         };
         trace_camera(scene, self.params, ray, sampler, counters, hook)
     }

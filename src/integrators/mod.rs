@@ -10,43 +10,10 @@ pub mod path;
 pub mod radiance_cache;
 
 use crate::scene::camera::PerspectiveCamera;
-use crate::color::Rgb;
-use crate::geometry::Ray;
-use crate::math::Sampler;
 use crate::render::{render, RenderOutput};
 use crate::scene::Scene;
-use crate::settings::RenderSettings;
-use crate::stats::Counters;
+use crate::settings::{IntegratorKind, RenderSettings};
 
-/// Estimates the radiance arriving along a camera ray.
-pub trait Integrator: Sync {
-    /// Radiance along `ray` (one sample); `sampler` is this pixel sample's stream.
-    fn li(&self, scene: &Scene, ray: Ray, sampler: &mut Sampler, counters: &mut Counters) -> Rgb;
-}
-
-/// The integrators selectable on the command line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum IntegratorKind {
-    /// Reference path tracer: next-event estimation with MIS, Russian roulette.
-    #[default]
-    Path,
-    /// Irradiance cache with Ward–Heckbert gradients (diffuse indirect from records).
-    IrradianceCache,
-    /// HSH radiance cache: glossy and diffuse indirect light from rotated, interpolated records.
-    RadianceCache,
-}
-
-impl IntegratorKind {
-    /// CLI name.
-    pub fn name(self) -> &'static str {
-        match self {
-            IntegratorKind::Path => "path",
-            IntegratorKind::IrradianceCache => "irradiance-cache",
-            IntegratorKind::RadianceCache => "radiance-cache",
-        }
-    }
-}
 
 /// Render `scene` with the integrator the settings name.
 pub fn render_with(

@@ -34,7 +34,7 @@
 //! vertex is split into k = `--vertex-samples` estimates (light sample and
 //! BRDF continuation, each an unbiased estimate of the vertex's reflected
 //! radiance), averaged: the vertex's own pair weighted 1/k
-//! ([`Split::weight`]), the other k − 1 traced by the hook, each on its
+//! ([`CachedPart::weight`]), the other k − 1 traced by the hook, each on its
 //! own forked sample stream (`Sampler::fork`: stratified across the
 //! pixel's samples like the vertex's own pair, and leaving the path's own
 //! requests where an unsplit path has them). Splitting is
@@ -48,10 +48,10 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::path::{
-    continue_path, direct_light, trace_camera, trace_path, BrdfStrategy, PathParams, Split, Vertex,
+use crate::transport::{
+    continue_path, direct_light, trace_camera, trace_path, BrdfStrategy, PathParams, CachedPart, Vertex,
 };
-use super::Integrator;
+use crate::render::Integrator;
 use crate::brdf::hsh_table::{band_report, BandReport, HshBrdfTable};
 use crate::brdf::AnyBrdf;
 use crate::cache::envelope::LambertianEnvelope;
@@ -106,7 +106,7 @@ impl RadianceCacheIntegrator<'_> {
         v: &Vertex,
         sampler: &mut Sampler,
         counters: &mut Counters,
-    ) -> Option<Split> {
+    ) -> Option<CachedPart> {
         let k = self.vertex_samples[v.hit.material as usize];
         if k <= 1 {
             return self.cached(scene, v);
@@ -140,14 +140,14 @@ impl RadianceCacheIntegrator<'_> {
         sampler: &mut Sampler,
         counters: &mut Counters,
         mut extra_estimate: impl FnMut(Rgb, u64),
-        mut deep: impl FnMut(&Vertex, &Split),
-    ) -> Option<Split> {
+        mut deep: impl FnMut(&Vertex, &CachedPart),
+    ) -> Option<CachedPart> {
         let cached = self.cached(scene, v);
         let exact = cached.as_ref().is_some_and(|s| s.exact);
         if v.depth != 1 || extras == 0 || exact {
             return cached;
         }
-        let mut split = cached.unwrap_or(Split::cached(Rgb::ZERO, Rgb::ZERO, false));
+        let mut split = cached.unwrap_or(CachedPart::cached(Rgb::ZERO, Rgb::ZERO, false));
         let mut extra = Rgb::ZERO;
         for j in 0..extras {
             // Each estimate on its own stream: stratified across the pixel's
@@ -225,7 +225,7 @@ impl RadianceCacheIntegrator<'_> {
     /// The cached part of vertex `v`: a Table material's shaded records, a
     /// Lambertian-split material's Lambertian part; `None` when the vertex
     /// is path traced (mode, depth > 2 or a cache miss).
-    pub(crate) fn cached(&self, scene: &Scene, v: &Vertex) -> Option<Split> {
+    pub(crate) fn cached(&self, scene: &Scene, v: &Vertex) -> Option<CachedPart> {
         if v.depth > 2 {
             return None;
         }
@@ -245,7 +245,7 @@ impl RadianceCacheIntegrator<'_> {
                     .lookup::<4>(v.hit.p, &v.frame, v.depth as u8, &self.metric);
                 self.counters.count(lambda.is_some());
                 let lambda = lambda?.coefficients;
-                let mut split = Split::cached(lambertian * irradiance(&lambda), lambertian, exact)
+                let mut split = CachedPart::cached(lambertian * irradiance(&lambda), lambertian, exact)
                     .ending(scene);
                 split.signed = signed;
                 Some(split)
@@ -280,7 +280,7 @@ impl RadianceCacheIntegrator<'_> {
                         .negative_clamps
                         .fetch_add(1, Ordering::Relaxed);
                 }
-                Some(Split::cached(radiance, Rgb::ZERO, true).ending(scene))
+                Some(CachedPart::cached(radiance, Rgb::ZERO, true).ending(scene))
             }
         }
     }
