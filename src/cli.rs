@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
-use crate::settings::IntegratorKind;
 use crate::settings;
+use crate::settings::IntegratorKind;
 
 /// radcache: glossy global illumination by HSH radiance caching, validated
 /// against a reference path tracer.

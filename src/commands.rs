@@ -765,10 +765,7 @@ fn validate_command(args: &crate::cli::ValidateArgs) -> Result<(), Error> {
             crate::validate::MAX_SEEDS
         )));
     }
-    if args
-        .caches
-        .contains(&crate::settings::IntegratorKind::Path)
-    {
+    if args.caches.contains(&crate::settings::IntegratorKind::Path) {
         return Err(Error::Usage("--caches takes cache integrators only".into()));
     }
     let prepared = prepare(&args.scene, &args.options)?;

@@ -33,16 +33,16 @@ use glam::Vec2;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
-use crate::scene::camera::PerspectiveCamera;
 use crate::color::Rgb;
 use crate::film::PixelAccumulator;
 use crate::geometry::Ray;
 use crate::image_io::Image;
-use crate::transport::primary_surface_emission;
 use crate::math::Sampler;
+use crate::scene::camera::PerspectiveCamera;
 use crate::scene::Scene;
 use crate::settings::{RenderSettings, TILE_SIZE};
 use crate::stats::Counters;
+use crate::transport::primary_surface_emission;
 
 /// Estimates the radiance arriving along a camera ray.
 pub trait Integrator: Sync {

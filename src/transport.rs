@@ -36,9 +36,9 @@ use glam::{Vec2, Vec3};
 use crate::brdf::AnyBrdf;
 use crate::color::Rgb;
 use crate::geometry::{shading_frame, spawn_ray, Ray, SurfaceHit};
-use crate::scene::lights::emission_at;
 use crate::math::{power_heuristic, Frame, Sampler};
 use crate::scene::description::Material;
+use crate::scene::lights::emission_at;
 use crate::scene::Scene;
 use crate::stats::Counters;
 

@@ -26,12 +26,12 @@ use std::time::Instant;
 
 use serde_json::json;
 
-use crate::scene::camera::PerspectiveCamera;
 use crate::compare::{compare, heatmap, Metrics};
 use crate::image_io::Image;
 use crate::integrators::render_with;
-use crate::settings::IntegratorKind;
+use crate::scene::camera::PerspectiveCamera;
 use crate::scene::Scene;
+use crate::settings::IntegratorKind;
 use crate::settings::RenderSettings;
 
 /// Path-tracer spp of the comparison runs.

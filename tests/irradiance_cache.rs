@@ -12,14 +12,14 @@ use radcache::cache::overture::neighbour_clamp;
 use radcache::cache::{IrradianceCache, IrradianceRecord, Metric};
 use radcache::color::Rgb;
 use radcache::compare::compare;
-use radcache::transport::PathParams;
 use radcache::integrators::{render_with, render_with_report};
-use radcache::settings::IntegratorKind;
 use radcache::math::Frame;
 use radcache::scene::description::{Material, PunctualLight};
 use radcache::scene::{Scene, SceneOptions};
+use radcache::settings::IntegratorKind;
 use radcache::settings::{CacheMetric, CacheSettings, RenderSettings};
 use radcache::stats::Counters;
+use radcache::transport::PathParams;
 
 fn data_dir() -> PathBuf {
     std::env::var_os("RADCACHE_DATA")

@@ -9,9 +9,9 @@ use glam::Vec3;
 use radcache::color::Rgb;
 use radcache::image_io::Image;
 use radcache::integrators::render_with;
+use radcache::scene::description::{Material, PunctualLight};
 use radcache::scene::lights::environment::EnvironmentMap;
 use radcache::scene::lights::Environment;
-use radcache::scene::description::{Material, PunctualLight};
 use radcache::scene::Scene;
 use radcache::settings::RenderSettings;
 
@@ -377,9 +377,7 @@ fn emitter_edge_samples_lower_silhouette_error() {
             for gx in 0..64 {
                 let p = glam::Vec2::new(x + (gx as f32 + 0.5) / 64.0, y + (gy as f32 + 0.5) / 64.0);
                 let ray = camera.generate_ray(p);
-                truth += f64::from(
-                    radcache::transport::primary_surface_emission(&scene, &ray)[0],
-                );
+                truth += f64::from(radcache::transport::primary_surface_emission(&scene, &ray)[0]);
             }
         }
         truth /= 4096.0;

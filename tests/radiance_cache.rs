@@ -17,16 +17,16 @@ use radcache::cache::radiance_gather::{
 use radcache::color::Rgb;
 use radcache::compare::compare;
 use radcache::hsh::RgbCoefficients;
-use radcache::transport::PathParams;
 use radcache::integrators::{render_with, render_with_report};
-use radcache::settings::IntegratorKind;
 use radcache::math::Frame;
 use radcache::scene::description::{Material, PunctualLight};
 use radcache::scene::{Scene, SceneOptions};
+use radcache::settings::IntegratorKind;
 use radcache::settings::{
     CacheSettings, RadianceSettings, RenderSettings, RotationMode, VertexSamples,
 };
 use radcache::stats::Counters;
+use radcache::transport::PathParams;
 
 const N2: usize = 36; // 6 bands
 
@@ -755,8 +755,8 @@ fn envelope_split_serves_a_glossy_conductor() {
 /// the second difference the whole indirect light of S(0).
 #[test]
 fn signed_remainder_continues_with_negative_throughput() {
-    use radcache::transport::{trace_camera, CachedPart};
     use radcache::math::Sampler;
+    use radcache::transport::{trace_camera, CachedPart};
     let scene = default_scene();
     let camera = scene.camera(None, 32, 32).unwrap();
     let params = PathParams {
@@ -770,14 +770,13 @@ fn signed_remainder_continues_with_negative_throughput() {
                 let ray = camera.generate_ray(glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
                 for i in 0..64 {
                     let mut sampler = Sampler::new(3, 0, (y * 32 + x) as u32, i);
-                    let hook = |v: &radcache::transport::Vertex,
-                                _: &mut Sampler,
-                                _: &mut Counters| {
-                        (v.depth == 1).then_some(CachedPart {
-                            signed: true,
-                            ..CachedPart::cached(Rgb::ZERO, Rgb::splat(c), false)
-                        })
-                    };
+                    let hook =
+                        |v: &radcache::transport::Vertex, _: &mut Sampler, _: &mut Counters| {
+                            (v.depth == 1).then_some(CachedPart {
+                                signed: true,
+                                ..CachedPart::cached(Rgb::ZERO, Rgb::splat(c), false)
+                            })
+                        };
                     let l = trace_camera(
                         &scene,
                         params,
@@ -897,7 +896,7 @@ fn glossy_variant_table_floor_matches_mitsuba() {
 /// pilot's first versions, which cached or rejected both).
 #[test]
 fn pilot_caches_where_it_measured_a_gain() {
-    use radcache::cache::pilot::{run_pilot, PilotContext};
+    use radcache::integrators::radiance_cache::band_pilot::{run_pilot, PilotContext};
     use radcache::integrators::radiance_cache::material_shading;
     let decide = |path: &Path, name: &str| {
         let scene = radcache::scene::load(path, &SceneOptions::default(), None).unwrap();

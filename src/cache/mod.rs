@@ -1,6 +1,10 @@
-//! Irradiance caching with gradients — the cache machinery and the diffuse
-//! baseline (`--integrator irradiance-cache`). The HSH radiance cache reuses
-//! the gather, record layout, index, weights and overture.
+//! The caches' data structures and their maths — records, stores, lookups,
+//! the hemisphere gather and the filling passes — for the irradiance cache
+//! (Ward et al. 1988) and the HSH radiance cache (Křivánek et al. 2005).
+//! Nothing here knows an integrator: a gather receives the radiance a ray
+//! brings through the estimator the integrator hands it (Mitsuba 0.6's
+//! `irrcache` split), and which material is cached how is the integrators'
+//! policy (`integrators::radiance_cache::materials`).
 //!
 //! # References
 //! - G. J. Ward, F. M. Rubinstein, R. D. Clear, "A Ray Tracing Solution for
@@ -11,74 +15,37 @@
 //! - J. Křivánek, K. Bouatouch, S. Pattanaik, J. Žára, "Making Radiance and
 //!   Irradiance Caching Practical: Adaptive Caching and Neighbor Clamping",
 //!   EGSR 2006.
+//! - J. Křivánek, P. Gautron, S. Pattanaik, K. Bouatouch, "Radiance Caching
+//!   for Efficient Global Illumination Computation", IEEE TVCG 11(5), 2005.
 //!
 //! # Components
 //! | file | owns |
 //! |---|---|
-//! | `gather.rs` | M×N cosine-stratified gather: E, ∇_t E, ∇_r E, hit distances |
-//! | `record.rs` | [`IrradianceRecord`] and its first-order extrapolation |
+//! | `hemisphere.rs` | the M×N cosine-stratified gather both caches share: per-cell radiance (from the integrator's estimator), hit distances, radius distances, horizon occluders |
+//! | `radius.rs` | the one validity-radius rule: ½ min hit → gradient limit → glossy scale → pixel-footprint clamp |
+//! | `irradiance.rs` | irradiance records, their store and lookup, E and Ward–Heckbert gradients from the strata, the overture work per pixel |
+//! | `radiance_gather.rs` | HSH projection of the strata, translational and rotational gradients (boundary tables for any basis) |
+//! | `radiance.rs` | radiance records, their store, interpolation with rotation, the overture work per pixel and depth-2 site |
 //! | `weights.rs` | Ward and Tabellion–Lamorlette error metrics, behind test |
 //! | `index.rs` | BVH over validity spheres, lock-free reads |
-//! | `overture.rs` | filling passes, radius clamps, deterministic merge, neighbour clamping |
+//! | `overture.rs` | the filling passes, generic over the record type: deterministic tile-order merge, neighbour clamping, slot probes, pixel footprints |
+//! | `counters.rs` | the final passes' lookup counters |
+//! | `envelope.rs` | lower envelope c(θo) = min f_r: the split of BRDFs without an analytic Lambertian part |
 //! | `debug.rs` | record-placement view |
-//! | `pilot.rs` | the radiance cache's band pilot: caches materials beyond the BRDF tolerance where the scene shows n-band records err less than path tracing |
-//! | `envelope.rs` | lower envelope c(θo) = min f_r: the radiance cache's split of BRDFs without an analytic Lambertian part |
 //!
-//! # What is cached, and why this split is exact
-//! The cache is used only at the vertex found by the camera ray (depth 1),
-//! so a record's gather has exactly the depth budget the path tracer has at
-//! that vertex (max_depth − 1 further segments) and the footprint comes from
-//! the camera. Deeper vertices, and vertices without a Lambertian part, are
-//! path traced.
-//!
-//! The scenes' BRDF is the glTF dielectric, whose "diffuse" lobe
-//! (1 − m)(1 − s·max F_d(|v·h|))·ρ/π depends on the half vector, so it is not
-//! albedo × irradiance. We split f_r exactly: for outgoing wo,
-//! `f_r(wo, wi) = k(wo)·ρ/π + f_rem(wo, wi)` with the constant
-//! `k(wo) = (1 − m)(1 − s·max F_d(cos(π/4 + θo/2)))`. Because |v·h| ≥
-//! cos(π/4 + θo/2) for every wi in the upper hemisphere and F_d grows as |v·h|
-//! falls, f_rem ≥ 0 everywhere. The integrator shades
-//! `L_o = Le + NEE(f_r) + k ρ/π · E_cached + ∫ f_rem L_indirect cos`, the last
-//! term by continuing the BRDF-sampled path with throughput f_rem cos/pdf (the
-//! same ray also finds emitters for MIS with the full f_r). The only
-//! approximation left is the cache's interpolation of E; with specular 0 and
-//! metallic 0 (the walls of the default scene) k = 1 and f_rem = 0, and nothing
-//! but the direct-light MIS ray is traced. For the bevy Cornell box
-//! (roughness 0.5, specular 1, f0 = 0.04) k = 0.958 at normal view and 0.75 at
-//! θo = 60°: most of the indirect light is cached.
-//!
-//! # Cost per phase, data sizes
-//! See the closing benchmark in the repository's notes; the stats JSON of a
-//! render reports records, gather rays, lookups, hit rate, seconds per
-//! overture pass and of the final pass, and the cache's memory. A record is
-//! `size_of::<IrradianceRecord>()` bytes (position, normal, E, 2 × 3 gradient
-//! vectors, radius, footprint, creating pixel and pass); the index adds
-//! ~40 bytes per record.
-//!
-//! # Known issues
-//! - Glossy and mirror reflections of diffuse walls are path traced (no cache
-//!   at depth > 1), which is exact but slow on glossy scenes.
-//! - Final-pass misses (rare after the quality adjustment) fall back to path
-//!   tracing the indirect light of that sample: unbiased, but noisy pixels.
-//! - The behind test is relaxed by 5 % of R for curved surfaces; thin features
-//!   missed by all gather rays are caught by the overture's slot probe and
-//!   neighbour clamping (`overture.rs`), not in the final pass.
-//! - Gather noise is frozen into the records: it shows as low-frequency blotches,
-//!   not as pixel noise, and does not average out with more spp.
+//! Design, phases and their costs: `docs/radiance-cache.md`.
 
+pub mod counters;
 pub mod debug;
 pub mod envelope;
-pub mod gather;
+pub mod hemisphere;
 pub mod index;
+pub mod irradiance;
 pub mod overture;
-pub mod pilot;
 pub mod radiance;
 pub mod radiance_gather;
-pub mod record;
-pub mod splitting;
+pub mod radius;
 pub mod weights;
-
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use glam::Vec3;
 
@@ -86,8 +53,9 @@ use crate::brdf::AnyBrdf;
 use crate::color::Rgb;
 use crate::math::INV_PI;
 
+pub use counters::LookupCounters;
 pub use index::SphereIndex;
-pub use record::IrradianceRecord;
+pub use irradiance::{IrradianceCache, IrradianceRecord};
 pub use weights::Metric;
 
 /// The Lambertian part k(wo)·ρ/π of `brdf` that the cache may shade (see the
@@ -142,74 +110,5 @@ pub fn lambertian_part(brdf: &AnyBrdf, wo: Vec3) -> Option<(Rgb, bool)> {
     }
 }
 
-/// Lookup counters (atomic: the final pass counts from every thread; sums
-/// commute, so the totals do not depend on the thread count).
-#[derive(Debug, Default)]
-pub struct LookupCounters {
-    pub lookups: AtomicU64,
-    pub hits: AtomicU64,
-}
-
-/// The filled cache: records and their index, read-only during rendering.
-#[derive(Debug, Default)]
-pub struct IrradianceCache {
-    pub records: Vec<IrradianceRecord>,
-    pub index: SphereIndex,
-    /// Smallest quality the index was built for (spheres of radius R/κ_min).
-    pub min_quality: f32,
-    pub use_gradients: bool,
-}
-
-impl IrradianceCache {
-    /// Rebuild the index after records changed.
-    pub fn rebuild_index(&mut self, min_quality: f32) {
-        self.min_quality = min_quality;
-        let centers = self.records.iter().map(|r| r.p).collect();
-        let radii = self
-            .records
-            .iter()
-            .map(|r| r.radius / min_quality)
-            .collect();
-        self.index = SphereIndex::build(centers, radii);
-    }
-
-    /// Σ w_i E_i(p, n) and Σ w_i over the valid records (no allocation, no lock).
-    #[inline]
-    pub fn accumulate(&self, p: Vec3, n: Vec3, metric: &Metric) -> (Rgb, f32) {
-        debug_assert!(metric.quality >= self.min_quality * 0.999);
-        let (mut sum, mut weight) = (Rgb::ZERO, 0.0f32);
-        self.index.for_each_overlapping(p, 0.0, |i| {
-            let r = &self.records[i as usize];
-            if let Some(w) = metric.weight(r, p, n) {
-                sum += w * r.extrapolate(p, n, self.use_gradients);
-                weight += w;
-            }
-        });
-        (sum, weight)
-    }
-
-    /// Interpolated irradiance at (p, n), or `None` on a miss.
-    #[inline]
-    pub fn lookup(&self, p: Vec3, n: Vec3, metric: &Metric) -> Option<Rgb> {
-        let (sum, weight) = self.accumulate(p, n, metric);
-        (weight > MIN_WEIGHT).then(|| sum / weight)
-    }
-
-    /// Bytes held by records and index.
-    pub fn memory_bytes(&self) -> usize {
-        self.records.len() * std::mem::size_of::<IrradianceRecord>() + self.index.memory_bytes()
-    }
-}
-
 /// Σ w below this is a miss (TL weights are in (0, 1]; Ward's ≥ κ).
 pub const MIN_WEIGHT: f32 = 1e-4;
-
-impl LookupCounters {
-    #[inline]
-    pub fn count(&self, hit: bool) {
-        self.lookups.fetch_add(1, Ordering::Relaxed);
-        if hit {
-            self.hits.fetch_add(1, Ordering::Relaxed);
-        }
-    }
-}

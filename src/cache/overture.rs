@@ -10,15 +10,10 @@
 //! is rebuilt; a record's gather streams are keyed by (pass, pixel). Hence the
 //! cache, and the image, are identical for any thread count.
 //!
-//! Radius of a new record (in this order):
-//! 1. R = ½ · min hit distance of gather rays ≤ 80° from the normal (or the
-//!    harmonic mean of those distances, `harmonic_radius`);
-//! 2. gradient limiting: R ≤ E_c / ‖∇_t E_c‖ for every channel;
-//! 3. clamp to [R_min, R_max] = [min, max] pixels × the pixel footprint at the
-//!    record (from the camera; the cache is used only at camera-ray hits); if
-//!    R was raised to R_min, ∇_t is scaled by R/R_min (Křivánek et al. 2006);
-//! 4. at merge, neighbour clamping R_i ≤ R_j + ‖p_i − p_j‖ both ways, for all
-//!    pairs whose spheres overlap (R_j ≥ R_min, so step 3's bound survives).
+//! A new record's radius follows the one rule in [`super::radius`]; at merge,
+//! neighbour clamping R_i ≤ R_j + ‖p_i − p_j‖ runs both ways for all pairs
+//! whose spheres overlap (Křivánek et al. 2006; R_j ≥ R_min, so the floor
+//! survives).
 //!
 //! A covered pixel still gets a record when its slot probe ([`slot_probe`])
 //! finds geometry within the serving records' reach: thin gaps that no
@@ -31,15 +26,9 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 use crate::scene::camera::PerspectiveCamera;
-use crate::math::sampler::hash2;
 use crate::scene::Scene;
 use crate::settings::{RenderSettings, TILE_SIZE};
 use crate::stats::Counters;
-
-use super::gather::{gather, GatherQuery, GatherScratch};
-use super::{lambertian_part, IrradianceCache, IrradianceRecord, Metric, MIN_WEIGHT};
-use crate::geometry::shading_frame;
-use crate::transport::PathParams;
 
 /// What filling cost, per pass.
 #[derive(Clone, Debug, Default, serde::Serialize)]
@@ -64,6 +53,57 @@ pub struct FillReport {
     pub slot_records: u64,
     /// Rays and shadow rays of the overture (camera rays, gathers, continuations).
     pub counters: Counters,
+}
+
+/// The final pass's side of a cache's stats.
+#[derive(Clone, Copy, Debug)]
+pub struct FinalPassStats {
+    pub lookups: u64,
+    pub hits: u64,
+    pub seconds: f64,
+}
+
+impl FillReport {
+    /// The stats-JSON fields every cache reports (records, rays, lookups and
+    /// hit rates, time per phase, radius clamps, memory); each cache's report
+    /// adds its own.
+    pub fn stats_json(
+        &self,
+        records: usize,
+        memory_bytes: usize,
+        overture_seconds: f64,
+        last: FinalPassStats,
+    ) -> serde_json::Map<String, serde_json::Value> {
+        let lookups = last.lookups + self.lookups;
+        let hits = last.hits + self.hits;
+        let value = serde_json::json!({
+            "records": records,
+            "gather_rays": self.gather_rays,
+            "gather_rays_per_record": self.gather_rays as f64 / records.max(1) as f64,
+            "overture_rays": self.counters.rays,
+            "overture_shadow_rays": self.counters.shadow_rays,
+            "lookups": lookups,
+            "lookup_hit_rate": hits as f64 / lookups.max(1) as f64,
+            "final_lookups": last.lookups,
+            "final_hit_rate": last.hits as f64 / last.lookups.max(1) as f64,
+            "overture_lookups": self.lookups,
+            "overture_hit_rate": self.hits as f64 / self.lookups.max(1) as f64,
+            "overture_spacings": self.spacings,
+            "records_per_pass": self.pass_records,
+            "seconds_per_pass": self.pass_seconds,
+            "seconds_merge": self.merge_seconds,
+            "seconds_overture": overture_seconds,
+            "seconds_final_pass": last.seconds,
+            "neighbour_clamped": self.neighbour_clamped,
+            "gradient_limited": self.gradient_limited,
+            "slot_records": self.slot_records,
+            "cache_memory_bytes": memory_bytes,
+        });
+        match value {
+            serde_json::Value::Object(map) => map,
+            _ => unreachable!("json! of an object literal"),
+        }
+    }
 }
 
 /// World size of one pixel at `p` on the plane with normal `n`: the square root
@@ -117,7 +157,7 @@ pub fn slot_probe(
     if reach <= 0.0 {
         return false;
     }
-    let sin2_max = super::gather::RADIUS_MAX_THETA_DEGREES
+    let sin2_max = super::hemisphere::RADIUS_MAX_THETA_DEGREES
         .to_radians()
         .sin()
         .powi(2);
@@ -259,174 +299,6 @@ where
         report.pass_seconds.push(start.elapsed().as_secs_f64());
     }
     report
-}
-
-impl OvertureRecords for IrradianceCache {
-    type Tile = Vec<IrradianceRecord>;
-    fn record_count(&self) -> usize {
-        self.records.len()
-    }
-    fn append(&mut self, tile: Vec<IrradianceRecord>) -> usize {
-        let n = tile.len();
-        self.records.extend(tile);
-        n
-    }
-    fn neighbour_clamp(&mut self, first_new: usize) -> u64 {
-        neighbour_clamp(&mut self.records, first_new)
-    }
-    fn rebuild_index(&mut self, min_quality: f32) {
-        IrradianceCache::rebuild_index(self, min_quality);
-    }
-}
-
-/// Fill the cache with the overture passes `settings.cache.overture_spacings`.
-pub fn fill(
-    scene: &Scene,
-    camera: &PerspectiveCamera,
-    settings: &RenderSettings,
-    params: PathParams,
-) -> (IrradianceCache, FillReport) {
-    let c = &settings.cache;
-    let metric = Metric::new(c.metric, c.quality, c.max_angle_degrees);
-    let final_quality = c.quality * c.quality_adjustment;
-    let mut cache = IrradianceCache {
-        use_gradients: c.use_gradients,
-        min_quality: final_quality,
-        ..IrradianceCache::default()
-    };
-    let report = run_passes(settings, &mut cache, |cache, pixel, scratch, out| {
-        visit_pixel(
-            scene, camera, settings, params, cache, &metric, pixel, scratch, out,
-        );
-    });
-    (cache, report)
-}
-
-/// Overture work at one pixel centre: look up; on a miss gather a new record.
-#[allow(clippy::too_many_arguments)]
-fn visit_pixel(
-    scene: &Scene,
-    camera: &PerspectiveCamera,
-    settings: &RenderSettings,
-    params: PathParams,
-    cache: &IrradianceCache,
-    metric: &Metric,
-    (pass, x, y): (usize, usize, usize),
-    scratch: &mut GatherScratch,
-    out: &mut PassTile<Vec<IrradianceRecord>>,
-) {
-    let c = &settings.cache;
-    // The camera ray through the pixel centre and its cacheable hit.
-    let ray = camera.generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
-    out.stats.counters.rays += 1;
-    let Some(hit) = scene.intersect(&ray) else {
-        return;
-    };
-    let material = &scene.materials[hit.material as usize];
-    let (frame, ng) = shading_frame(&hit, material.double_sided);
-    let wo = frame.to_local(-ray.dir);
-    let brdf = material.brdf_at(&scene.textures, hit.uv);
-    if lambertian_part(&brdf, wo).is_none() {
-        return;
-    }
-
-    // Lookup: merged records plus this tile's own, in creation order, and
-    // the largest reach min(R_k, R_geom,k) − d_k of the serving records.
-    let (mut weight, mut reach) = (0.0f32, 0.0f32);
-    let mut visit = |r: &IrradianceRecord| {
-        if let Some(w) = metric.weight(r, hit.p, frame.n) {
-            weight += w;
-            reach = reach.max(r.radius.min(r.geometric_radius) - (hit.p - r.p).length());
-        }
-    };
-    cache
-        .index
-        .for_each_overlapping(hit.p, 0.0, |i| visit(&cache.records[i as usize]));
-    out.new.iter().for_each(&mut visit);
-    out.stats.lookups += 1;
-    let pixel = (y * settings.width + x) as u32;
-    if weight > MIN_WEIGHT {
-        let key = hash2(pass as u32, pixel);
-        if !slot_probe(
-            scene,
-            (settings.seed, key),
-            (hit.p, ng, &frame),
-            reach,
-            &mut out.stats.counters,
-        ) {
-            out.stats.hits += 1;
-            return;
-        }
-        out.stats.slot_records += 1;
-    }
-
-    // Gather a new record.
-    let query = GatherQuery {
-        p: hit.p,
-        frame,
-        ng,
-        depth: 1,
-        theta_strata: c.gather_theta,
-        phi_strata: c.gather_phi,
-        seed: settings.seed,
-        key: hash2(pass as u32, pixel),
-    };
-    let g = gather(scene, params, &query, scratch, &mut out.stats.counters);
-    out.stats.gather_rays += u64::from(c.gather_theta * c.gather_phi);
-
-    // Validity radius: distances, gradient limit, pixel-footprint clamp.
-    let mut radius = if c.harmonic_radius {
-        g.harmonic_distance
-    } else {
-        0.5 * g.min_distance
-    };
-    let geometric_radius = radius;
-    if c.gradient_limiting {
-        for ch in 0..3 {
-            let norm = g.grad_t[ch].length();
-            if norm > 0.0 && g.irradiance[ch] / norm < radius {
-                radius = g.irradiance[ch] / norm;
-                out.stats.gradient_limited += 1;
-            }
-        }
-    }
-    let footprint = pixel_footprint(camera, x, y, hit.p, ng);
-    // The floor is on the support R/κ (the radiance cache's module doc,
-    // "Radius"): no gaps between pixel-centre sites at any κ.
-    let (r_min, r_max) = (
-        c.quality * c.min_radius_pixels * footprint,
-        c.max_radius_pixels * footprint,
-    );
-    let mut grad_t = g.grad_t;
-    if radius < r_min {
-        let scale = (radius / r_min).max(0.0);
-        grad_t = grad_t.map(|v| v * scale);
-        radius = r_min;
-    }
-    radius = radius.min(r_max);
-    out.new.push(IrradianceRecord {
-        p: hit.p,
-        n: frame.n,
-        irradiance: g.irradiance,
-        grad_t,
-        grad_r: g.grad_r,
-        radius,
-        geometric_radius,
-        pixel_footprint: footprint,
-        pixel: [x as u16, y as u16],
-        pass: pass as u16,
-    });
-}
-
-/// Neighbour clamping (Křivánek et al. 2006) of irradiance records; see
-/// [`neighbour_clamp_spheres`].
-pub fn neighbour_clamp(records: &mut [IrradianceRecord], first_new: usize) -> u64 {
-    let mut spheres: Vec<(Vec3, f32)> = records.iter().map(|r| (r.p, r.radius)).collect();
-    let shrunk = neighbour_clamp_spheres(&mut spheres, first_new);
-    for (r, (_, radius)) in records.iter_mut().zip(spheres) {
-        r.radius = radius;
-    }
-    shrunk
 }
 
 /// Neighbour clamping (Křivánek et al. 2006) of (centre, radius) spheres:

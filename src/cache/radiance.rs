@@ -75,41 +75,31 @@
 //! # Determinism
 //! As in the irradiance cache: tile-local buffers merged in tile order.
 
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
 use super::envelope::LambertianEnvelope;
+use super::hemisphere::{horizon_sector, GatherRay, HemisphereQuery, Strata, HORIZON_SECTORS};
+use super::overture::{
+    neighbour_clamp_spheres, pixel_footprint, run_passes, FillReport, OvertureRecords, PassTile,
+};
+use super::radiance_gather::{gather_radiance, BoundaryTables};
+use super::radius::RadiusRule;
+use super::{Metric, SphereIndex, MIN_WEIGHT};
 use crate::brdf::hsh_table::HshBrdfTable;
-use crate::scene::camera::PerspectiveCamera;
 use crate::color::Rgb;
-use crate::hsh::{rotation_between, RgbCoefficients, Rotation, MAX_BANDS};
+use crate::geometry::shading_frame;
+use crate::hsh::{rotation_between, RgbCoefficients, Rotation};
 use crate::math::sampler::hash2;
 use crate::math::{Frame, Sampler};
+use crate::scene::camera::PerspectiveCamera;
 use crate::scene::Scene;
 use crate::settings::{RenderSettings, RotationMode};
 use crate::stats::Counters;
 
-use super::overture::{
-    neighbour_clamp_spheres, pixel_footprint, run_passes, OvertureRecords, PassTile,
-};
-use super::radiance_gather::{
-    gather_radiance, horizon_sector, BoundaryTables, RadianceGatherQuery, RadianceScratch,
-    HORIZON_SECTORS,
-};
-use super::{Metric, SphereIndex, MIN_WEIGHT};
-use crate::geometry::shading_frame;
-use crate::transport::PathParams;
-
 /// Sampler domain of the overture's depth-2 probe rays.
 pub const DOMAIN_PROBE: u32 = 0x7072_6f62;
-
-/// Radius divisor for an n-band record (module doc).
-#[inline]
-pub fn glossy_radius_scale(bands: usize) -> f32 {
-    (bands as f32 / 2.0).sqrt().max(1.0)
-}
 
 /// How the radiance cache shades a material.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Copy, serde::Serialize)]
@@ -229,18 +219,6 @@ pub struct RadianceCache {
     /// Exact rotation or the first-order rotational-gradient update; with
     /// `Gradient` each record also stores ∂Λ/∂θ_x and ∂Λ/∂θ_y.
     pub rotation: RotationMode,
-}
-
-/// Lookup counters (sums commute: totals do not depend on the thread count).
-#[derive(Debug, Default)]
-pub struct RadianceLookupCounters {
-    pub lookups: AtomicU64,
-    pub hits: AtomicU64,
-    pub negative_clamps: AtomicU64,
-    /// Per band count, camera-vertex (depth 1) hits of Table materials and
-    /// the sum of their effective record counts (Σw)²/Σw² in 1/1024 units
-    /// (integers, so the sum commutes).
-    pub effective: [(AtomicU64, AtomicU64); MAX_BANDS + 1],
 }
 
 /// What one lookup interpolated.
@@ -546,14 +524,13 @@ pub fn rotate_into_first_order<const N2: usize>(
 }
 
 /// What filling the cache cost: the irradiance cache's report (same fields).
-pub type RadianceFillReport = super::overture::FillReport;
+pub type RadianceFillReport = FillReport;
 
 /// Parameters of the fill that are not in [`RenderSettings`].
 pub struct FillContext<'a> {
     pub scene: &'a Scene,
     pub camera: &'a PerspectiveCamera,
     pub settings: &'a RenderSettings,
-    pub params: PathParams,
     pub materials: &'a [MaterialShading],
     pub tables: &'a BoundaryTables,
     /// BRDF samples followed from non-cached camera hits to place depth-2 records.
@@ -597,8 +574,12 @@ impl OvertureRecords for RadianceCache {
     }
 }
 
-/// Overture passes at coarse-to-fine pixel spacing (see `overture.rs`).
-pub fn fill_radiance(ctx: &FillContext) -> (RadianceCache, RadianceFillReport) {
+/// Overture passes at coarse-to-fine pixel spacing (see `overture.rs`);
+/// `estimate` is the radiance a gather ray brings.
+pub fn fill_radiance<E>(ctx: &FillContext, estimate: &E) -> (RadianceCache, RadianceFillReport)
+where
+    E: Fn(&GatherRay, &mut Sampler, &mut Counters) -> (Rgb, f32) + Sync,
+{
     let settings = ctx.settings;
     let c = &settings.cache;
     let metric = Metric::new(c.metric, c.quality, settings.radiance.max_angle_degrees);
@@ -608,22 +589,25 @@ pub fn fill_radiance(ctx: &FillContext) -> (RadianceCache, RadianceFillReport) {
         min_quality: c.quality * c.quality_adjustment,
         ..RadianceCache::default()
     };
-    let report = run_passes(settings, &mut cache, |cache, pixel, scratch, out| {
-        visit_pixel(ctx, cache, &metric, pixel, scratch, out);
+    let report = run_passes(settings, &mut cache, |cache, pixel, strata, out| {
+        visit_pixel(ctx, estimate, cache, &metric, pixel, strata, out);
     });
     (cache, report)
 }
 
 /// Overture work at one pixel centre: the camera hit if it is cached, else up
 /// to `probes` BRDF-sampled depth-2 hits.
-fn visit_pixel(
+fn visit_pixel<E>(
     ctx: &FillContext,
+    estimate: &E,
     cache: &RadianceCache,
     metric: &Metric,
     (pass, x, y): (usize, usize, usize),
-    scratch: &mut RadianceScratch,
+    strata: &mut Strata,
     out: &mut Tile,
-) {
+) where
+    E: Fn(&GatherRay, &mut Sampler, &mut Counters) -> (Rgb, f32),
+{
     let scene = ctx.scene;
     let ray = ctx
         .camera
@@ -647,7 +631,16 @@ fn visit_pixel(
             footprint,
             key: hash2(pass as u32, pixel),
         };
-        visit_site(ctx, cache, metric, &site, (pass, x, y), scratch, out);
+        visit_site(
+            ctx,
+            estimate,
+            cache,
+            metric,
+            &site,
+            (pass, x, y),
+            strata,
+            out,
+        );
         if shading.mode == ShadingMode::Table {
             return;
         }
@@ -694,7 +687,16 @@ fn visit_pixel(
             footprint: pixel_angle * (hit.t + h2.t),
             key: hash2(hash2(pass as u32, pixel), probe + 1),
         };
-        visit_site(ctx, cache, metric, &site, (pass, x, y), scratch, out);
+        visit_site(
+            ctx,
+            estimate,
+            cache,
+            metric,
+            &site,
+            (pass, x, y),
+            strata,
+            out,
+        );
     }
 }
 
@@ -720,15 +722,19 @@ struct Site {
 }
 
 /// Look up at a site; on a miss gather a record there.
-fn visit_site(
+#[allow(clippy::too_many_arguments)]
+fn visit_site<E>(
     ctx: &FillContext,
+    estimate: &E,
     cache: &RadianceCache,
     metric: &Metric,
     site: &Site,
     (pass, x, y): (usize, usize, usize),
-    scratch: &mut RadianceScratch,
+    strata: &mut Strata,
     out: &mut Tile,
-) {
+) where
+    E: Fn(&GatherRay, &mut Sampler, &mut Counters) -> (Rgb, f32),
+{
     let (weight, reach) = cache.coverage(
         site.p,
         site.frame.n,
@@ -745,45 +751,31 @@ fn visit_site(
         }
         out.stats.slot_records += 1;
     }
-    let c = &ctx.settings.cache;
-    let query = RadianceGatherQuery {
+    let query = HemisphereQuery {
         p: site.p,
         frame: site.frame,
         ng: site.ng,
         depth: u32::from(site.depth),
+        strata: (ctx.tables.theta_strata, ctx.tables.phi_strata),
         seed: ctx.settings.seed,
         key: site.key,
-        rotational: cache.rotation == RotationMode::Gradient,
     };
+    let rotational = cache.rotation == RotationMode::Gradient;
+    let rule = RadiusRule::new(&ctx.settings.cache);
     let record = crate::with_band_count!(site.bands, N2 => {
-        let g = gather_radiance::<N2>(ctx.scene, ctx.params, ctx.tables, &query, scratch, &mut out.stats.counters);
-        let mut radius = if c.harmonic_radius { g.harmonic_distance } else { 0.5 * g.min_distance };
-        let geometric_radius = radius;
-        // Gradient limiting on the DC coefficient λ₀ of each channel.
-        if c.gradient_limiting {
-            out.stats.gradient_limited += g.limit_radius(&mut radius);
-        }
-        // The glossy tightening first, then the pixel-footprint floor on the
-        // support R/κ the overture's metric gives the record (module doc,
-        // "Radius"): a record never covers less than R_min of the image,
-        // whatever κ and the band count.
-        let scale = glossy_radius_scale(site.bands);
-        radius /= scale;
-        let (r_min, r_max) = (
-            metric.quality * c.min_radius_pixels * site.footprint,
-            c.max_radius_pixels * site.footprint / scale,
-        );
+        let g = gather_radiance::<N2, E>(ctx.tables, &query, rotational, strata, estimate, &mut out.stats.counters);
+        // Validity radius (`radius.rs`): gradient limit on each channel's λ₀.
+        let distances = (g.min_distance, g.harmonic_distance);
+        let r = rule.radius(distances, |radius| g.limit_radius(radius), site.bands, site.footprint);
+        out.stats.gradient_limited += r.gradient_limited;
         let (mut gt, mut gb) = (g.grad_t, g.grad_b);
-        if radius < r_min {
-            let scale = (radius / r_min).max(0.0);
+        if let Some(scale) = r.gradient_scale {
             for ch in gt.channels.iter_mut().chain(gb.channels.iter_mut()) {
                 for v in &mut ch.0 {
                     *v *= scale;
                 }
             }
-            radius = r_min;
         }
-        radius = radius.min(r_max.max(r_min));
         let offset = out.new.data.len() as u32;
         let blocks = [&g.coefficients, &gt, &gb, &g.rot_x, &g.rot_y];
         for block in &blocks[..RadianceCache::blocks(cache.rotation) / 3] {
@@ -794,8 +786,8 @@ fn visit_site(
         RadianceRecord {
             p: site.p,
             frame: site.frame,
-            radius,
-            geometric_radius,
+            radius: r.radius,
+            geometric_radius: r.geometric,
             pixel_footprint: site.footprint,
             offset,
             bands: site.bands as u8,
@@ -809,42 +801,6 @@ fn visit_site(
     if let Some(r) = record {
         out.stats.gather_rays += (ctx.tables.theta_strata * ctx.tables.phi_strata) as u64;
         out.new.records.push(r);
-    }
-}
-
-/// Count a lookup outcome.
-impl RadianceLookupCounters {
-    #[inline]
-    pub fn count(&self, hit: bool) {
-        self.lookups.fetch_add(1, Ordering::Relaxed);
-        if hit {
-            self.hits.fetch_add(1, Ordering::Relaxed);
-        }
-    }
-
-    /// Count a camera-vertex lookup of `bands`-band records that hit.
-    #[inline]
-    pub fn count_effective(&self, bands: usize, effective_records: f32) {
-        let (hits, sum) = &self.effective[bands.min(MAX_BANDS)];
-        hits.fetch_add(1, Ordering::Relaxed);
-        sum.fetch_add((effective_records * 1024.0) as u64, Ordering::Relaxed);
-    }
-
-    /// Mean effective record count per band count (those with lookups).
-    pub fn mean_effective(&self) -> Vec<(usize, f64)> {
-        self.effective
-            .iter()
-            .enumerate()
-            .filter_map(|(bands, (hits, sum))| {
-                let n = hits.load(Ordering::Relaxed);
-                (n > 0).then(|| {
-                    (
-                        bands,
-                        sum.load(Ordering::Relaxed) as f64 / 1024.0 / n as f64,
-                    )
-                })
-            })
-            .collect()
     }
 }
 

@@ -58,18 +58,14 @@
 //! first-order alternative to the exact rotation (`--rotation gradient`,
 //! [`super::radiance`]).
 
-use glam::{Vec2, Vec3};
+use glam::Vec2;
 
+use super::hemisphere::{gather_strata, GatherRay, HemisphereQuery, Strata, HORIZON_SECTORS};
 use crate::color::{luminance, Rgb};
-use crate::geometry::spawn_ray;
 use crate::hsh::quadrature::gauss_legendre;
 use crate::hsh::{RgbCoefficients, MAX_BANDS, MAX_COEFFICIENTS};
-use crate::math::{Frame, Sampler};
-use crate::scene::Scene;
+use crate::math::Sampler;
 use crate::stats::Counters;
-
-use super::gather::{DOMAIN_GATHER, RADIUS_MAX_THETA_DEGREES};
-use crate::transport::{trace_uncached, PathParams, PathState};
 
 /// Boundary integrals A (θ boundaries) and B (φ boundaries) of one M × N
 /// grid for the basis functions of `bands` bands (module doc), local xy
@@ -401,22 +397,6 @@ impl BoundaryTables {
     }
 }
 
-/// Where and how to gather a radiance record.
-#[derive(Clone, Copy, Debug)]
-pub struct RadianceGatherQuery {
-    pub p: Vec3,
-    pub frame: Frame,
-    /// Geometric normal on the frame's side (ray offsetting).
-    pub ng: Vec3,
-    /// Path depth of the vertex (1 = found by the camera ray).
-    pub depth: u32,
-    pub seed: u64,
-    /// Unique key of this record (its sampler streams).
-    pub key: u32,
-    /// Also compute the rotational gradients (`--rotation gradient`).
-    pub rotational: bool,
-}
-
 /// A gathered record before radius clamping.
 #[derive(Clone, Debug)]
 pub struct RadianceGather<const N2: usize> {
@@ -450,31 +430,6 @@ pub struct RadianceGather<const N2: usize> {
     pub noise: f32,
 }
 
-/// Rays this far from the normal feed [`RadianceGather::horizon`].
-pub const HORIZON_THETA_DEGREES: f32 = 70.0;
-
-/// Azimuth sectors of [`RadianceGather::horizon`].
-pub const HORIZON_SECTORS: usize = 8;
-
-/// Sector ⌊φ / 45°⌋ of a local tangent-plane direction (x, y), φ =
-/// atan2(y, x) ∈ [0, 2π), by sign and magnitude comparisons (no atan2:
-/// this runs per record per lookup).
-#[inline]
-pub fn horizon_sector(x: f32, y: f32) -> usize {
-    const _: () = assert!(HORIZON_SECTORS == 8);
-    // Quadrant q (φ ∈ [qπ/2, (q+1)π/2)) and (u, v) = (x, y) turned back by qπ/2.
-    let (q, u, v) = if y >= 0.0 && x > 0.0 {
-        (0, x, y)
-    } else if x <= 0.0 && y > 0.0 {
-        (1, y, -x)
-    } else if y <= 0.0 && x < 0.0 {
-        (2, -x, -y)
-    } else {
-        (3, -y, x)
-    };
-    2 * q + usize::from(v >= u)
-}
-
 impl<const N2: usize> RadianceGather<N2> {
     /// Gradient limiting on the DC coefficient λ₀ of each channel: `radius`
     /// shrinks to λ₀ / |∇λ₀| where that is smaller (the record's first-order
@@ -492,20 +447,6 @@ impl<const N2: usize> RadianceGather<N2> {
             }
         }
         limited
-    }
-}
-
-/// Per-thread buffers.
-#[derive(Default)]
-pub struct RadianceScratch {
-    radiance: Vec<Rgb>,
-    distance: Vec<f32>,
-}
-
-impl RadianceScratch {
-    /// The last gather's radiance per cell (`j · N + k`).
-    pub fn radiance(&self) -> &[Rgb] {
-        &self.radiance
     }
 }
 
@@ -558,71 +499,31 @@ fn hsh_cells(theta_edges: &[f64], n: usize, bands: usize) -> Vec<f32> {
     cells
 }
 
-/// Local direction of cell (j, k) of the M × N cosine-stratified grid
-/// (module doc) at jitter `u`: sin²θ = (j + u.x)/M, φ = 2π(k + u.y)/N.
-#[inline]
-pub fn stratum_direction((j, k): (usize, usize), (m, n): (usize, usize), u: Vec2) -> Vec3 {
-    let sin2 = (j as f32 + u.x) / m as f32;
-    let (sin_t, cos_t) = (sin2.sqrt(), (1.0 - sin2).max(0.0).sqrt());
-    let phi = std::f32::consts::TAU * (k as f32 + u.y) / n as f32;
-    Vec3::new(sin_t * phi.cos(), sin_t * phi.sin(), cos_t)
-}
-
-/// Trace the M × N gather rays (with full path continuation) and project.
-pub fn gather_radiance<const N2: usize>(
-    scene: &Scene,
-    params: PathParams,
+/// Gathers a radiance record at `q` (its strata must be the tables'):
+/// the M × N rays through `estimate`, projected onto the HSH basis with
+/// their translational (and, if `rotational`, rotational) gradients.
+pub fn gather_radiance<const N2: usize, E>(
     tables: &BoundaryTables,
-    q: &RadianceGatherQuery,
-    scratch: &mut RadianceScratch,
+    q: &HemisphereQuery,
+    rotational: bool,
+    strata: &mut Strata,
+    estimate: &E,
     counters: &mut Counters,
-) -> RadianceGather<N2> {
-    let (m, n) = (tables.theta_strata, tables.phi_strata);
-    scratch.radiance.clear();
-    scratch.distance.clear();
-    let cos_limit = RADIUS_MAX_THETA_DEGREES.to_radians().cos();
-    let (mut min_distance, mut inverse_sum, mut counted) = (f32::INFINITY, 0.0f64, 0u32);
-    let mut horizon = [f32::INFINITY; HORIZON_SECTORS];
-    let cos_horizon = HORIZON_THETA_DEGREES.to_radians().cos();
-    for j in 0..m {
-        for k in 0..n {
-            let index = (j * n + k) as u32;
-            let mut sampler = Sampler::new(q.seed, DOMAIN_GATHER, q.key, index);
-            let u = sampler.next_2d();
-            let local = stratum_direction((j, k), (m, n), u);
-            let sin_t = ((j as f32 + u.x) / m as f32).sqrt();
-            let dir = q.frame.from_local(local).normalize();
-            let ray = spawn_ray(q.p, q.ng, dir);
-            let state = PathState {
-                beta: Rgb::ONE,
-                beta_emission: Rgb::ZERO,
-                prev_pdf: 0.0,
-                prev_p: q.p,
-                depth: q.depth + 1,
-            };
-            let (l, t) = trace_uncached(scene, params, ray, state, &mut sampler, counters);
-            let l = if l.is_finite() { l } else { Rgb::ZERO };
-            scratch.radiance.push(l);
-            scratch.distance.push(t);
-            if local.z >= cos_limit && t.is_finite() {
-                min_distance = min_distance.min(t);
-                inverse_sum += 1.0 / f64::from(t.max(1e-6));
-                counted += 1;
-            }
-            if local.z < cos_horizon && t.is_finite() {
-                let sector = horizon_sector(local.x, local.y);
-                horizon[sector] = horizon[sector].min(t * sin_t);
-            }
-        }
-    }
+) -> RadianceGather<N2>
+where
+    E: Fn(&GatherRay, &mut Sampler, &mut Counters) -> (Rgb, f32),
+{
+    let n = tables.phi_strata;
+    debug_assert_eq!(q.strata, (tables.theta_strata, tables.phi_strata));
+    let summary = gather_strata(q, strata, estimate, counters);
     let mut sums = RgbCoefficients::<N2>::default();
     let mut projected = [[0.0f32; MAX_COEFFICIENTS]; 3];
-    tables.project(N2, &scratch.radiance, &mut projected);
+    tables.project(N2, strata.radiance(), &mut projected);
     for (s, p) in sums.channels.iter_mut().zip(&projected) {
         s.0.copy_from_slice(&p[..N2]);
     }
     let mut g = [[Vec2::ZERO; MAX_COEFFICIENTS]; 3];
-    tables.gradient(N2, &scratch.radiance, &scratch.distance, &mut g);
+    tables.gradient(N2, strata.radiance(), strata.distance(), &mut g);
     let mut grad_t = RgbCoefficients::<N2>::default();
     let mut grad_b = RgbCoefficients::<N2>::default();
     for ((gt, gb), gc) in grad_t
@@ -637,8 +538,8 @@ pub fn gather_radiance<const N2: usize>(
     }
     let mut rot_x = RgbCoefficients::<N2>::default();
     let mut rot_y = RgbCoefficients::<N2>::default();
-    if q.rotational {
-        tables.rotation_gradient(N2, &scratch.radiance, &mut g);
+    if rotational {
+        tables.rotation_gradient(N2, strata.radiance(), &mut g);
     } else {
         g = [[Vec2::ZERO; MAX_COEFFICIENTS]; 3];
     }
@@ -653,7 +554,7 @@ pub fn gather_radiance<const N2: usize>(
         }
     }
     let (mut pairs, mut total) = (0.0f64, 0.0f64);
-    for row in scratch.radiance.chunks(n) {
+    for row in strata.radiance().chunks(n) {
         let lum = |k: usize| f64::from(luminance(row[k % row.len()]));
         for k in 0..row.len() {
             let curvature = lum(k + 1) - 0.5 * (lum(k) + lum(k + 2));
@@ -673,13 +574,9 @@ pub fn gather_radiance<const N2: usize>(
         grad_b,
         rot_x,
         rot_y,
-        min_distance,
-        horizon,
-        harmonic_distance: if counted > 0 && inverse_sum > 0.0 {
-            (f64::from(counted) / inverse_sum) as f32
-        } else {
-            f32::INFINITY
-        },
+        min_distance: summary.min_distance,
+        horizon: summary.horizon,
+        harmonic_distance: summary.harmonic_distance,
     }
 }
 
@@ -703,17 +600,6 @@ mod tests {
         }
     }
 
-    /// The comparison-based sector equals ⌊φ / 45°⌋ from atan2 away from the
-    /// sector boundaries.
-    #[test]
-    fn horizon_sector_matches_atan2() {
-        for k in 0..3600 {
-            let phi = (k as f32 + 0.37) * std::f32::consts::TAU / 3600.0;
-            let (y, x) = phi.sin_cos();
-            let expected = ((phi / std::f32::consts::FRAC_PI_4) as usize).min(7);
-            assert_eq!(horizon_sector(2.0 * x, 2.0 * y), expected, "φ = {phi}");
-        }
-    }
     use super::*;
 
     /// With H → cos θ on the cosine-stratified grid the generalised boundary

@@ -17,7 +17,7 @@ use glam::Vec3;
 
 use crate::settings::CacheMetric;
 
-use super::record::IrradianceRecord;
+use super::irradiance::IrradianceRecord;
 
 /// Tolerance of the behind test, as a fraction of R_i.
 pub const BEHIND_TOLERANCE: f32 = 0.05;

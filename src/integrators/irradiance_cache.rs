@@ -6,28 +6,68 @@
 //! NEE + MIS exactly as in the path tracer; if its BRDF has a Lambertian part
 //! k(wo)·ρ/π (see `cache`), that part's indirect light is k ρ/π · E from the
 //! cache and the BRDF-sampled continuation carries only the remainder
-//! f_r − k ρ/π (lobes chosen by what is left, `path::BrdfStrategy`); when f_r
+//! f_r − k ρ/π (lobes chosen by what is left, `transport::BrdfStrategy`); when f_r
 //! is exactly Lambertian and there is no environment light the path ends
 //! there and the light sample carries all direct light; every other vertex (and a final-pass cache miss) is path traced.
 //! Before the final pass the overture passes fill the cache
 //! ([`crate::cache::overture`]); the final pass only reads it.
+//!
+//! # What is cached, and why this split is exact
+//! The cache is used only at the vertex found by the camera ray (depth 1),
+//! so a record's gather has exactly the depth budget the path tracer has at
+//! that vertex (max_depth − 1 further segments) and the footprint comes from
+//! the camera. Deeper vertices, and vertices without a Lambertian part, are
+//! path traced.
+//!
+//! The scenes' BRDF is the glTF dielectric, whose "diffuse" lobe
+//! (1 − m)(1 − s·max F_d(|v·h|))·ρ/π depends on the half vector, so it is not
+//! albedo × irradiance. We split f_r exactly: for outgoing wo,
+//! `f_r(wo, wi) = k(wo)·ρ/π + f_rem(wo, wi)` with the constant
+//! `k(wo) = (1 − m)(1 − s·max F_d(cos(π/4 + θo/2)))`. Because |v·h| ≥
+//! cos(π/4 + θo/2) for every wi in the upper hemisphere and F_d grows as |v·h|
+//! falls, f_rem ≥ 0 everywhere. The integrator shades
+//! `L_o = Le + NEE(f_r) + k ρ/π · E_cached + ∫ f_rem L_indirect cos`, the last
+//! term by continuing the BRDF-sampled path with throughput f_rem cos/pdf (the
+//! same ray also finds emitters for MIS with the full f_r). The only
+//! approximation left is the cache's interpolation of E; with specular 0 and
+//! metallic 0 (the walls of the default scene) k = 1 and f_rem = 0, and nothing
+//! but the direct-light MIS ray is traced. For the bevy Cornell box
+//! (roughness 0.5, specular 1, f0 = 0.04) k = 0.958 at normal view and 0.75 at
+//! θo = 60°: most of the indirect light is cached.
+//!
+//! # Cost per phase, data sizes
+//! See the closing benchmark in the repository's notes; the stats JSON of a
+//! render reports records, gather rays, lookups, hit rate, seconds per
+//! overture pass and of the final pass, and the cache's memory. A record is
+//! `size_of::<IrradianceRecord>()` bytes (position, normal, E, 2 × 3 gradient
+//! vectors, radius, footprint, creating pixel and pass); the index adds
+//! ~40 bytes per record.
+//!
+//! # Known issues
+//! - Glossy and mirror reflections of diffuse walls are path traced (no cache
+//!   at depth > 1), which is exact but slow on glossy scenes.
+//! - Final-pass misses (rare after the quality adjustment) fall back to path
+//!   tracing the indirect light of that sample: unbiased, but noisy pixels.
+//! - The behind test is relaxed by 5 % of R for curved surfaces; thin features
+//!   missed by all gather rays are caught by the overture's slot probe and
+//!   neighbour clamping (`overture.rs`), not in the final pass.
+//! - Gather noise is frozen into the records: it shows as low-frequency blotches,
+//!   not as pixel noise, and does not average out with more spp.
 
-use std::sync::atomic::Ordering;
 use std::time::Instant;
 
-use crate::transport::{trace_camera, PathParams, CachedPart, Vertex};
-use crate::cache::overture::{fill, FillReport};
+use crate::cache::irradiance::fill;
+use crate::cache::overture::{FillReport, FinalPassStats};
 use crate::cache::{lambertian_part, IrradianceCache, LookupCounters, Metric};
-use crate::scene::camera::PerspectiveCamera;
 use crate::color::Rgb;
 use crate::geometry::Ray;
 use crate::math::Sampler;
-use crate::render::{render, RenderOutput};
+use crate::render::{render, Integrator, RenderOutput};
+use crate::scene::camera::PerspectiveCamera;
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
 use crate::stats::Counters;
-
-use crate::render::Integrator;
+use crate::transport::{trace_camera, CachedPart, PathParams, Vertex};
 
 /// Final-pass integrator reading a filled cache.
 pub struct IrradianceCacheIntegrator<'a> {
@@ -53,9 +93,9 @@ impl Integrator for IrradianceCacheIntegrator<'_> {
     }
 }
 
-/// What the cache did during a render (stats JSON, debug view).
+/// What the irradiance cache did during a render (stats JSON, debug view).
 #[derive(Debug)]
-pub struct CacheReport {
+pub struct IrradianceCacheReport {
     pub cache: IrradianceCache,
     pub fill: FillReport,
     /// Final-pass lookups and hits.
@@ -66,36 +106,25 @@ pub struct CacheReport {
     pub final_seconds: f64,
 }
 
-impl CacheReport {
+impl IrradianceCacheReport {
     /// Stats JSON fields.
     pub fn to_json(&self) -> serde_json::Value {
-        let records = self.cache.records.len();
-        let lookups = self.lookups + self.fill.lookups;
-        let hits = self.hits + self.fill.hits;
-        serde_json::json!({
-            "records": records,
-            "gather_rays": self.fill.gather_rays,
-            "gather_rays_per_record": self.fill.gather_rays as f64 / records.max(1) as f64,
-            "overture_rays": self.fill.counters.rays,
-            "overture_shadow_rays": self.fill.counters.shadow_rays,
-            "lookups": lookups,
-            "lookup_hit_rate": hits as f64 / lookups.max(1) as f64,
-            "final_lookups": self.lookups,
-            "final_hit_rate": self.hits as f64 / self.lookups.max(1) as f64,
-            "overture_lookups": self.fill.lookups,
-            "overture_hit_rate": self.fill.hits as f64 / self.fill.lookups.max(1) as f64,
-            "overture_spacings": self.fill.spacings,
-            "records_per_pass": self.fill.pass_records,
-            "seconds_per_pass": self.fill.pass_seconds,
-            "seconds_merge": self.fill.merge_seconds,
-            "seconds_overture": self.overture_seconds,
-            "seconds_final_pass": self.final_seconds,
-            "neighbour_clamped": self.fill.neighbour_clamped,
-            "gradient_limited": self.fill.gradient_limited,
-            "slot_records": self.fill.slot_records,
-            "cache_memory_bytes": self.cache.memory_bytes(),
-            "record_bytes": std::mem::size_of::<crate::cache::IrradianceRecord>(),
-        })
+        let last = FinalPassStats {
+            lookups: self.lookups,
+            hits: self.hits,
+            seconds: self.final_seconds,
+        };
+        let mut map = self.fill.stats_json(
+            self.cache.records.len(),
+            self.cache.memory_bytes(),
+            self.overture_seconds,
+            last,
+        );
+        map.insert(
+            "record_bytes".into(),
+            std::mem::size_of::<crate::cache::IrradianceRecord>().into(),
+        );
+        serde_json::Value::Object(map)
     }
 }
 
@@ -106,13 +135,14 @@ pub fn render_irradiance_cache(
     camera: &PerspectiveCamera,
     settings: &RenderSettings,
     show_progress: bool,
-) -> (RenderOutput, CacheReport) {
+) -> (RenderOutput, IrradianceCacheReport) {
     let params = PathParams {
         max_depth: settings.max_depth,
         rr_depth: settings.rr_depth,
     };
     let start = Instant::now();
-    let (cache, fill_report) = fill(scene, camera, settings, params);
+    let estimate = crate::integrators::gather_estimator(scene, params);
+    let (cache, fill_report) = fill(scene, camera, settings, &estimate);
     let overture_seconds = start.elapsed().as_secs_f64();
     let c = &settings.cache;
     let lookups = LookupCounters::default();
@@ -133,10 +163,11 @@ pub fn render_irradiance_cache(
     overture.samples = 0;
     overture.camera_rays = 0;
     out.counters.merge(&overture);
-    let report = CacheReport {
+    let (final_lookups, final_hits) = lookups.totals();
+    let report = IrradianceCacheReport {
         fill: fill_report,
-        lookups: lookups.lookups.load(Ordering::Relaxed),
-        hits: lookups.hits.load(Ordering::Relaxed),
+        lookups: final_lookups,
+        hits: final_hits,
         overture_seconds,
         final_seconds,
         cache,

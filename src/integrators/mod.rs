@@ -9,11 +9,28 @@ pub mod irradiance_cache;
 pub mod path;
 pub mod radiance_cache;
 
-use crate::scene::camera::PerspectiveCamera;
+use crate::cache::hemisphere::GatherRay;
+use crate::color::Rgb;
+use crate::math::Sampler;
 use crate::render::{render, RenderOutput};
+use crate::scene::camera::PerspectiveCamera;
 use crate::scene::Scene;
 use crate::settings::{IntegratorKind, RenderSettings};
+use crate::stats::Counters;
+use crate::transport::{trace_uncached, PathParams, PathState};
 
+/// The radiance a cache gather ray brings (the cache's estimator, handed to
+/// its gathers): the path tracer's estimate of what is reflected at the
+/// ray's hit, with the depth budget left past the gathering vertex.
+pub fn gather_estimator(
+    scene: &Scene,
+    params: PathParams,
+) -> impl Fn(&GatherRay, &mut Sampler, &mut Counters) -> (Rgb, f32) + Sync + '_ {
+    move |g: &GatherRay, sampler: &mut Sampler, counters: &mut Counters| {
+        let state = PathState::gather(g.from, g.depth);
+        trace_uncached(scene, params, g.ray, state, sampler, counters)
+    }
+}
 
 /// Render `scene` with the integrator the settings name.
 pub fn render_with(
@@ -57,7 +74,7 @@ pub fn render_with_report(
 /// What a caching integrator reports.
 #[derive(Debug)]
 pub enum CacheReport {
-    Irradiance(irradiance_cache::CacheReport),
+    Irradiance(irradiance_cache::IrradianceCacheReport),
     Radiance(radiance_cache::RadianceCacheReport),
 }
 
@@ -99,7 +116,7 @@ impl CacheReport {
     }
 
     /// The irradiance cache's report, if that is what this is.
-    pub fn into_irradiance(self) -> Option<irradiance_cache::CacheReport> {
+    pub fn into_irradiance(self) -> Option<irradiance_cache::IrradianceCacheReport> {
         match self {
             CacheReport::Irradiance(r) => Some(r),
             CacheReport::Radiance(_) => None,

@@ -17,11 +17,11 @@ use std::time::Instant;
 use glam::Vec3;
 
 use crate::accel::Accel;
-use crate::scene::camera::PerspectiveCamera;
 use crate::color::Rgb;
 use crate::geometry::{Ray, SurfaceHit};
-use crate::scene::lights::{Environment, LightSet};
 use crate::math::Frame;
+use crate::scene::camera::PerspectiveCamera;
+use crate::scene::lights::{Environment, LightSet};
 
 use description::{Camera, LoadStats, Material, SceneDescription, TriangleMesh};
 use error::SceneError;

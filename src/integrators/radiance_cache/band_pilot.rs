@@ -63,25 +63,24 @@
 use glam::Vec2;
 use rayon::prelude::*;
 
-use super::gather::DOMAIN_GATHER;
-use super::overture::pixel_footprint;
-use super::radiance::{glossy_radius_scale, MaterialShading, ShadingMode};
-use super::radiance_gather::{
-    gather_radiance, stratum_direction, BoundaryTables, RadianceGatherQuery, RadianceScratch,
-};
 use crate::brdf::hsh_table::{is_isotropic, is_mirror_symmetric, PointProjector};
 use crate::brdf::AnyBrdf;
-use crate::scene::camera::PerspectiveCamera;
+use crate::cache::hemisphere::{stratum_direction, HemisphereQuery, Strata, DOMAIN_GATHER};
+use crate::cache::overture::pixel_footprint;
+use crate::cache::radiance::{MaterialShading, ShadingMode};
+use crate::cache::radiance_gather::{gather_radiance, BoundaryTables};
+use crate::cache::radius::RadiusRule;
 use crate::color::Rgb;
+use crate::geometry::shading_frame;
 use crate::geometry::spawn_ray;
 use crate::hsh::{MAX_BANDS, MAX_COEFFICIENTS};
-use crate::geometry::shading_frame;
-use crate::transport::PathParams;
 use crate::math::sampler::hash2;
 use crate::math::{Frame, Sampler};
+use crate::scene::camera::PerspectiveCamera;
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
 use crate::stats::Counters;
+use crate::transport::PathParams;
 
 /// Sampler domain of the pilot's gathers.
 pub const DOMAIN_PILOT: u32 = 0x7069_6c6f;
@@ -302,7 +301,7 @@ fn measure_site(
     let lambertian = match (split.mode, &split.envelope) {
         (ShadingMode::LambertianSplit, Some(e)) => e.at(wo),
         (ShadingMode::LambertianSplit, None) => {
-            super::lambertian_part(brdf, wo).map_or(Rgb::ZERO, |(l, _)| l)
+            crate::cache::lambertian_part(brdf, wo).map_or(Rgb::ZERO, |(l, _)| l)
         }
         _ => Rgb::ZERO,
     };
@@ -312,7 +311,9 @@ fn measure_site(
     let pixel = (y * settings.width + x) as u32;
     let fi = projector.project(brdf, wo, even[index]);
     let footprint = pixel_footprint(ctx.camera, x, y, hit.p, ng);
-    let mut scratch = RadianceScratch::default();
+    let mut strata = Strata::default();
+    let estimate = crate::integrators::gather_estimator(scene, ctx.params);
+    let rule = RadiusRule::new(&settings.cache);
     // PILOT_GATHERS independent gathers (module doc).
     const G: usize = PILOT_GATHERS;
     let mut truth = [[0.0f64; 3]; G];
@@ -327,25 +328,25 @@ fn measure_site(
     let mut shaded = [[[[0.0f64; 5]; MAX_BANDS]; 3]; G];
     for g in 0..G {
         let key = hash2(DOMAIN_PILOT, hash2(pixel, g as u32));
-        let query = RadianceGatherQuery {
+        let query = HemisphereQuery {
             p: hit.p,
             frame,
             ng,
             depth: 1,
+            strata: (m, n),
             seed: settings.seed,
             key,
-            rotational: false,
         };
-        let gather = gather_radiance::<MAX_COEFFICIENTS>(
-            scene,
-            ctx.params,
+        let gather = gather_radiance::<MAX_COEFFICIENTS, _>(
             tables,
             &query,
-            &mut scratch,
+            false,
+            &mut strata,
+            &estimate,
             counters,
         );
-        radiance[g].copy_from_slice(scratch.radiance());
-        for (cell_index, &l) in scratch.radiance().iter().enumerate() {
+        radiance[g].copy_from_slice(strata.radiance());
+        for (cell_index, &l) in strata.radiance().iter().enumerate() {
             let (j, k) = (cell_index / n, cell_index % n);
             let mut sampler = Sampler::new(settings.seed, DOMAIN_GATHER, key, cell_index as u32);
             let local = stratum_direction((j, k), (m, n), sampler.next_2d());
@@ -379,12 +380,11 @@ fn measure_site(
                 }
             }
         }
-        // The record's radius before the glossy scale: ½ the nearest hit,
-        // gradient-limited on each channel's λ₀ as the overture does.
-        let mut limited_radius = 0.5 * gather.min_distance;
-        if settings.cache.gradient_limiting {
-            gather.limit_radius(&mut limited_radius);
-        }
+        // The record's radius before the glossy scale, by the overture's
+        // rule (`cache::radius`): ½ the nearest hit, gradient-limited on
+        // each channel's λ₀.
+        let distances = (gather.min_distance, gather.harmonic_distance);
+        let (_, limited_radius, _) = rule.limited(distances, |r| gather.limit_radius(r));
         // Σ_{i<n²} (λ_i + δ·∇λ_i) f_i(wo) at δ = 0 and ±δ_n t, ±δ_n b.
         for ch in 0..3 {
             let (lambda, gt, gb) = (
@@ -401,7 +401,7 @@ fn measure_site(
                     sb += f64::from(gb[i]) * fi[ch][i];
                     i += 1;
                 }
-                let delta = f64::from(offset(settings, limited_radius, footprint, band + 1));
+                let delta = f64::from(rule.mean_extrapolation(limited_radius, band + 1, footprint));
                 *out = [
                     s0,
                     s0 + delta * st,
@@ -455,20 +455,6 @@ fn measure_site(
         cached_error,
         variance,
     })
-}
-
-/// The offset times which a lookup extrapolates an n-band record gathered
-/// here, on average: half its radius (the overture's rule in
-/// [`super::radiance`]: `radius` — ½ the nearest hit, gradient-limited —
-/// over the glossy scale, at most the pixel-footprint ceiling). Below the
-/// floor the overture raises the radius but scales the gradients down by
-/// the same factor, so the extrapolated change is that of the unraised one.
-fn offset(settings: &RenderSettings, radius: f32, footprint: f32, bands: usize) -> f32 {
-    let c = &settings.cache;
-    let scale = glossy_radius_scale(bands);
-    let r_min = c.quality * c.min_radius_pixels * footprint;
-    let r_max = (c.max_radius_pixels * footprint / scale).max(r_min);
-    0.5 * (radius / scale).min(r_max)
 }
 
 #[cfg(test)]

@@ -49,14 +49,14 @@
 //! The extras' rays give c_B, the rest c_0. Each channel is weighted by
 //! 1 / (m² + 0.01), m the pilot pixel's mean over both replicates (the
 //! relMSE of `radcache compare`). Sums are reduced in pixel order:
-//! deterministic. Materials split at fewer than [`MIN_SPLIT_PIXELS`] pilot
+//! deterministic. Materials split at fewer than [`MIN_VERTEX_SAMPLE_PIXELS`] pilot
 //! pixels keep the default k.
 //!
 //! # The error k does not change
 //! Both replicates read one cache, so their difference misses the error
 //! the records' gather noise leaves in a pixel, which no k changes either.
 //! Record i (relative gather noise σ_i², its own estimate,
-//! [`super::radiance_gather::RadianceGather::noise`]) enters a pixel's mean
+//! [`crate::cache::radiance_gather::RadianceGather::noise`]) enters a pixel's mean
 //! with the share A_i = 1/n Σ_samples Σ_lookups (w_i / Σw) · (the radiance
 //! that lookup gave the sample): the camera vertex's cached part, and, at
 //! the depth-2 vertices the extras' continuations read, their throughput
@@ -76,20 +76,20 @@ use glam::Vec2;
 use rayon::prelude::*;
 
 use crate::cache::radiance::RadianceRecord;
-use crate::scene::camera::PerspectiveCamera;
 use crate::color::Rgb;
-use crate::transport::{trace_camera, CachedPart, Vertex};
 use crate::integrators::radiance_cache::RadianceCacheIntegrator;
 use crate::math::Sampler;
+use crate::scene::camera::PerspectiveCamera;
 use crate::scene::Scene;
 use crate::settings::{
     RenderSettings, DEFAULT_RADIANCE_VERTEX_SAMPLES, MAX_RADIANCE_VERTEX_SAMPLES,
 };
 use crate::stats::Counters;
+use crate::transport::{trace_camera, CachedPart, Vertex};
 
 /// Sampler domain of the splitting pilot's camera samples (replicate r in
 /// domain + r, sample indices 0..spp as in the final pass).
-pub const DOMAIN_SPLIT_PILOT: u32 = 0x7370_6c74;
+pub const DOMAIN_VERTEX_SAMPLE_PILOT: u32 = 0x7370_6c74;
 /// Pixel stride of the pilot grid: 1/64 of the pixels, each with two
 /// replicates at the final spp, so the pilot costs ≈ 1/32 of a k = 2 final
 /// pass.
@@ -98,14 +98,14 @@ pub const PILOT_STRIDE: usize = 8;
 /// |D|² terms per pixel, whose relative error falls like 1/√(2 pixels);
 /// with fewer than 4 (±50 % in V_B, ±25 % in k) the material keeps the
 /// default k — it then covers about 256 pixels or fewer, too few to matter.
-pub const MIN_SPLIT_PIXELS: u64 = 4;
+pub const MIN_VERTEX_SAMPLE_PIXELS: u64 = 4;
 /// The relMSE's ε (`compare::RELMSE_EPSILON`).
 const EPSILON: f64 = crate::compare::RELMSE_EPSILON;
 
 /// What the pilot measured for one material (per pilot sample, summed over
 /// the image's pilot samples and divided by their count).
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
-pub struct SplitEstimate {
+pub struct VertexSampleEstimate {
     /// Pilot pixels and samples whose camera vertex had this material and
     /// was split.
     pub pixels: u64,
@@ -122,18 +122,18 @@ pub struct SplitEstimate {
 
 /// The pilot's choice: k per material, and what it measured.
 #[derive(Clone, Debug, Default)]
-pub struct SplittingReport {
+pub struct VertexSampleReport {
     pub vertex_samples: Vec<u32>,
-    pub estimates: Vec<Option<SplitEstimate>>,
+    pub estimates: Vec<Option<VertexSampleEstimate>>,
     /// The model's prediction for the final pass, at the default k and at
     /// the chosen one: the pixel variance's relMSE (V / spp) and the rays
     /// per camera sample, overture included (T).
-    pub predicted: Option<SplitPrediction>,
+    pub predicted: Option<VertexSamplePrediction>,
 }
 
-/// [`SplittingReport::predicted`].
+/// [`VertexSampleReport::predicted`].
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct SplitPrediction {
+pub struct VertexSamplePrediction {
     /// The part of both relMSEs the records' gather noise leaves (no k
     /// changes it).
     pub pixel_relmse_records: f64,
@@ -207,7 +207,7 @@ pub fn choose_vertex_samples(
     settings: &RenderSettings,
     fixed_rays: u64,
     counters: &mut Counters,
-) -> SplittingReport {
+) -> VertexSampleReport {
     let (w, h) = (settings.width, settings.height);
     let pixels: Vec<(usize, usize)> = (0..h)
         .step_by(PILOT_STRIDE)
@@ -235,7 +235,7 @@ pub fn choose_vertex_samples(
                 // Each replicate on its own scramble with the final pass's
                 // indices 0..spp: two halves of one sequence would be
                 // stratified against each other (negatively correlated means).
-                let domain = DOMAIN_SPLIT_PILOT.wrapping_add(replicate as u32);
+                let domain = DOMAIN_VERTEX_SAMPLE_PILOT.wrapping_add(replicate as u32);
                 let mut sampler = Sampler::new(settings.seed, domain, pixel_index, s % spp);
                 let jitter = sampler.next_2d();
                 let ray = camera.generate_ray(Vec2::new(x as f32, y as f32) + jitter);
@@ -251,7 +251,7 @@ pub fn choose_vertex_samples(
                             shares.extend(weights.iter().map(|&(i, w)| (i, replicate, a * w)));
                         }
                     };
-                    let split = integrator.split_vertex(
+                    let split = integrator.with_vertex_samples(
                         scene,
                         v,
                         2,
@@ -372,10 +372,10 @@ pub fn choose_vertex_samples(
     }
     let count = count.max(1) as f64;
     let default_k = DEFAULT_RADIANCE_VERTEX_SAMPLES;
-    let mut estimates: Vec<Option<SplitEstimate>> = sums[..n_materials]
+    let mut estimates: Vec<Option<VertexSampleEstimate>> = sums[..n_materials]
         .iter()
         .map(|s| {
-            (s.samples > 0).then(|| SplitEstimate {
+            (s.samples > 0).then(|| VertexSampleEstimate {
                 pixels: s.pixels,
                 samples: s.samples,
                 estimate_variance: s.v_b / count,
@@ -395,14 +395,14 @@ pub fn choose_vertex_samples(
     // What k does not change; kept positive so that k stays finite.
     let rest = (v_total / count - split_variance / 2.0).max(1e-3 * split_variance);
     let rest = rest + v_records / count;
-    let terms: Vec<Option<SplitTerm>> = estimates
+    let terms: Vec<Option<VertexSampleTerm>> = estimates
         .iter()
         .map(|e| {
-            e.as_ref().map(|e| SplitTerm {
+            e.as_ref().map(|e| VertexSampleTerm {
                 variance: e.estimate_variance,
                 rays: e.estimate_rays,
                 rest_rays: e.sample_rays,
-                free: e.pixels >= MIN_SPLIT_PIXELS,
+                free: e.pixels >= MIN_VERTEX_SAMPLE_PIXELS,
             })
         })
         .collect();
@@ -422,10 +422,10 @@ pub fn choose_vertex_samples(
     let chosen: Vec<f64> = vertex_samples.iter().map(|&k| f64::from(k)).collect();
     let (v_chosen, t_chosen) = model(&terms, &chosen, rest, fixed);
     let (v_default, v_chosen) = (v_default / spp, v_chosen / spp);
-    SplittingReport {
+    VertexSampleReport {
         vertex_samples,
         estimates,
-        predicted: Some(SplitPrediction {
+        predicted: Some(VertexSamplePrediction {
             pixel_relmse_records: v_records / count / spp,
             pixel_relmse_default_k: v_default,
             pixel_relmse_chosen_k: v_chosen,
@@ -439,7 +439,7 @@ pub fn choose_vertex_samples(
 /// sample of the image): V_B,m, c_B,m, c_0,m, and whether its k is chosen
 /// (else it stays at the default).
 #[derive(Clone, Copy, Debug)]
-pub struct SplitTerm {
+pub struct VertexSampleTerm {
     pub variance: f64,
     pub rays: f64,
     pub rest_rays: f64,
@@ -448,13 +448,18 @@ pub struct SplitTerm {
 
 /// `V(k) · T(k)` of the module doc, `V = rest + Σ V_B,m / k_m`,
 /// `T = fixed + Σ (c_0,m + k_m c_B,m)`.
-pub fn efficiency_cost(terms: &[Option<SplitTerm>], k: &[f64], rest: f64, fixed: f64) -> f64 {
+pub fn efficiency_cost(
+    terms: &[Option<VertexSampleTerm>],
+    k: &[f64],
+    rest: f64,
+    fixed: f64,
+) -> f64 {
     let (v, t) = model(terms, k, rest, fixed);
     v * t
 }
 
 /// V(k) and T(k) of [`efficiency_cost`].
-fn model(terms: &[Option<SplitTerm>], k: &[f64], rest: f64, fixed: f64) -> (f64, f64) {
+fn model(terms: &[Option<VertexSampleTerm>], k: &[f64], rest: f64, fixed: f64) -> (f64, f64) {
     let (mut v, mut t) = (rest, fixed);
     for (e, &k) in terms.iter().zip(k) {
         if let Some(e) = e {
@@ -471,13 +476,13 @@ fn model(terms: &[Option<SplitTerm>], k: &[f64], rest: f64, fixed: f64) -> (f64,
 /// coordinate sweeps). Free materials with V_B = 0 take k = 1 (splitting
 /// only costs); the others keep `default_k`.
 pub fn optimal_vertex_samples(
-    terms: &[Option<SplitTerm>],
+    terms: &[Option<VertexSampleTerm>],
     rest: f64,
     fixed: f64,
     default_k: u32,
 ) -> Vec<u32> {
     let max_k = f64::from(MAX_RADIANCE_VERTEX_SAMPLES);
-    let free = |e: &Option<SplitTerm>| e.filter(|e| e.free);
+    let free = |e: &Option<VertexSampleTerm>| e.filter(|e| e.free);
     let mut k: Vec<f64> = terms
         .iter()
         .map(|e| match free(e) {
@@ -485,7 +490,7 @@ pub fn optimal_vertex_samples(
             _ => f64::from(default_k),
         })
         .collect();
-    let splits = |e: &Option<SplitTerm>| free(e).filter(|e| e.variance > 0.0);
+    let splits = |e: &Option<VertexSampleTerm>| free(e).filter(|e| e.variance > 0.0);
     for _ in 0..64 {
         let (v, t) = model(terms, &k, rest, fixed);
         if v <= 0.0 {
@@ -543,9 +548,9 @@ mod tests {
         for case in 0..200 {
             let materials = 2 + case % 2;
             let (rest, fixed) = (uniform(0.01, 1.0), uniform(1.0, 10.0));
-            let mut terms: Vec<Option<SplitTerm>> = (0..materials)
+            let mut terms: Vec<Option<VertexSampleTerm>> = (0..materials)
                 .map(|_| {
-                    Some(SplitTerm {
+                    Some(VertexSampleTerm {
                         variance: uniform(0.01, 10.0) * rest,
                         rays: uniform(0.001, 0.1) * fixed,
                         rest_rays: uniform(0.001, 0.1) * fixed,
@@ -583,7 +588,7 @@ mod tests {
     #[test]
     fn noiseless_materials_are_not_split() {
         let term = |variance: f64, free: bool| {
-            Some(SplitTerm {
+            Some(VertexSampleTerm {
                 variance,
                 rays: 0.1,
                 rest_rays: 0.1,
