@@ -7,8 +7,9 @@ mod scenes;
 use std::path::{Path, PathBuf};
 
 use glam::{Quat, Vec3};
-use radcache::cache::gather::{gather, Gather, GatherQuery, GatherScratch};
-use radcache::cache::overture::neighbour_clamp;
+use radcache::cache::hemisphere::{HemisphereQuery, Strata};
+use radcache::cache::irradiance::{gather_irradiance, neighbour_clamp, IrradianceGather as Gather};
+use radcache::integrators::gather_estimator;
 use radcache::cache::{IrradianceCache, IrradianceRecord, Metric};
 use radcache::color::Rgb;
 use radcache::compare::compare;
@@ -45,13 +46,12 @@ fn gather_at(scene: &Scene, p: Vec3, n: Vec3, m: u32, key: u32) -> Gather {
 
 /// Gather with the given max path depth.
 fn gather_deep(scene: &Scene, p: Vec3, n: Vec3, m: u32, key: u32, max_depth: u32) -> Gather {
-    let query = GatherQuery {
+    let query = HemisphereQuery {
         p,
         frame: Frame::from_normal(n),
         ng: Vec3::Y,
         depth: 1,
-        theta_strata: m,
-        phi_strata: 3 * m,
+        strata: (m as usize, 3 * m as usize),
         seed: 0,
         key,
     };
@@ -59,11 +59,10 @@ fn gather_deep(scene: &Scene, p: Vec3, n: Vec3, m: u32, key: u32, max_depth: u32
         max_depth,
         rr_depth: 5,
     };
-    gather(
-        scene,
-        params,
+    gather_irradiance(
         &query,
-        &mut GatherScratch::default(),
+        &mut Strata::default(),
+        &gather_estimator(scene, params),
         &mut Counters::default(),
     )
 }

@@ -12,9 +12,11 @@ use radcache::brdf::hsh_table::HshBrdfTable;
 use radcache::brdf::{AnyBrdf, GgxConductor, ModifiedPhong};
 use radcache::cache::radiance::{rotate_into, rotate_into_first_order, ShadingMode};
 use radcache::cache::radiance_gather::{
-    gather_radiance, BoundaryTables, RadianceGather, RadianceGatherQuery, RadianceScratch,
+    gather_radiance, BoundaryTables, RadianceGather,
 };
+use radcache::cache::hemisphere::{HemisphereQuery, Strata};
 use radcache::color::Rgb;
+use radcache::integrators::gather_estimator;
 use radcache::compare::compare;
 use radcache::hsh::RgbCoefficients;
 use radcache::integrators::{render_with, render_with_report};
@@ -37,24 +39,25 @@ fn gather6(
     frame: Frame,
     key: u32,
 ) -> RadianceGather<N2> {
-    let q = RadianceGatherQuery {
+    let q = HemisphereQuery {
         p,
         frame,
         ng: Vec3::Y,
         depth: 1,
+        strata: (tables.theta_strata, tables.phi_strata),
         seed: 0,
         key,
-        rotational: true,
     };
-    gather_radiance::<N2>(
-        scene,
-        PathParams {
-            max_depth: 3,
-            rr_depth: 5,
-        },
+    let params = PathParams {
+        max_depth: 3,
+        rr_depth: 5,
+    };
+    gather_radiance::<N2, _>(
         tables,
         &q,
-        &mut RadianceScratch::default(),
+        true,
+        &mut Strata::default(),
+        &gather_estimator(scene, params),
         &mut Counters::default(),
     )
 }
@@ -595,7 +598,7 @@ fn same_seed_same_image_for_any_thread_count() {
 /// gathers' noise, measured below), i.e. the shipped scale is not too loose.
 #[test]
 fn glossy_radius_scale_keeps_boundary_error() {
-    use radcache::cache::radiance::glossy_radius_scale;
+    use radcache::cache::radius::glossy_radius_scale;
     let scene = scenes::occluder_scene();
     let tables = BoundaryTables::hsh(48, 144, 6);
     let frame = Frame::from_normal(Vec3::Y);
@@ -897,7 +900,7 @@ fn glossy_variant_table_floor_matches_mitsuba() {
 #[test]
 fn pilot_caches_where_it_measured_a_gain() {
     use radcache::integrators::radiance_cache::band_pilot::{run_pilot, PilotContext};
-    use radcache::integrators::radiance_cache::material_shading;
+    use radcache::integrators::radiance_cache::materials::material_shading;
     let decide = |path: &Path, name: &str| {
         let scene = radcache::scene::load(path, &SceneOptions::default(), None).unwrap();
         let camera = scene.camera(None, 256, 256).unwrap();
