@@ -5,7 +5,6 @@
 //! validated against the path tracer. See `../README.md` and ARCHITECTURE.md.
 
 pub mod accel;
-pub mod bench;
 pub mod brdf;
 pub mod cache;
 pub mod camera;

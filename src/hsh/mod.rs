@@ -69,14 +69,12 @@
 
 pub mod accuracy;
 pub mod basis;
-pub mod bench;
 pub mod projection;
 pub mod quadrature;
 pub mod rotation;
 pub mod sh_oracle;
 
 pub use accuracy::{accuracy_report, AccuracyReport};
-pub use bench::benchmark;
 pub use projection::{project, project_strata, stratum_direction, StrataProjector};
 pub use rotation::{rotate, rotate_rgb, rotation_between, EulerZyz, Rotation};
 

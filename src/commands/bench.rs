@@ -8,20 +8,31 @@
 //!   (pixels × spp / render seconds), the figure Mitsuba's `render_mitsuba.py`
 //!   reports as samples_per_s.
 
+use std::path::PathBuf;
 use std::time::Instant;
 
 use glam::Vec2;
 use rayon::prelude::*;
 use serde_json::json;
 
+use super::prepare::prepare;
 use crate::accel::Accel;
 use crate::cli::BenchArgs;
-use crate::commands::{default_scene_path, prepare};
 use crate::error::Error;
 use crate::geometry::spawn_ray;
 use crate::integrators::render_with;
 use crate::math::sampling::sample_cosine_hemisphere;
 use crate::math::Sampler;
+
+/// The repository's default scene (README quick start): `scenes/cbox_glossy/cbox.gltf`
+/// under the current folder, else under the crate's.
+fn default_scene_path() -> PathBuf {
+    let local = PathBuf::from("scenes/cbox_glossy/cbox.gltf");
+    if local.exists() {
+        return local;
+    }
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cbox_glossy/cbox.gltf")
+}
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
@@ -29,7 +40,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// Run the benchmark.
-pub fn bench_command(args: &BenchArgs) -> Result<(), Error> {
+pub fn run(args: &BenchArgs) -> Result<(), Error> {
     let scene_path = args.scene.clone().unwrap_or_else(default_scene_path);
     let prepared = prepare(&scene_path, &args.options)?;
     let (scene, settings, camera) = (&prepared.scene, &prepared.settings, &prepared.camera);

@@ -1,5 +1,7 @@
-//! Micro-benchmarks of the HSH kernels the radiance cache calls per gather,
-//! per record and per lookup ([`benchmark`]).
+//! `radcache hsh …`: the HSH accuracy report ([`crate::hsh::accuracy_report`])
+//! and micro-benchmarks of the HSH kernels the radiance cache calls per
+//! gather, per record and per lookup, and of the BRDF tables it shades with
+//! ([`benchmark`]).
 //!
 //! Each figure is the median over 7 repetitions of a timed batch
 //! (std::time::Instant, inputs and results through `std::hint::black_box`),
@@ -11,13 +13,34 @@ use std::time::Instant;
 use glam::{DVec3, Vec2, Vec3};
 use serde_json::{json, Value};
 
-use super::basis::{eval_basis, eval_basis_f64, eval_recurrence};
-use super::projection::{stratum_direction, StrataProjector};
-use super::rotation::{tilt_table, EulerZyz, Rotation, TiltQuadrature, TiltTable};
-use super::{Coefficients, RgbCoefficients, MAX_COEFFICIENTS};
+use crate::brdf::hsh_table::HshBrdfTable;
+use crate::brdf::{AnyBrdf, GgxConductor};
+use crate::cli::HshCommand;
 use crate::color::Rgb;
+use crate::error::Error;
+use crate::hsh::basis::{eval_basis, eval_basis_f64, eval_recurrence};
+use crate::hsh::projection::{stratum_direction, StrataProjector};
+use crate::hsh::rotation::{tilt_table, EulerZyz, Rotation, TiltQuadrature, TiltTable};
+use crate::hsh::{accuracy_report, Coefficients, RgbCoefficients, MAX_COEFFICIENTS};
 
 const REPETITIONS: usize = 7;
+
+/// Run one `hsh` subcommand: the accuracy report (table or JSON) or the
+/// benchmark figures (pretty JSON).
+pub fn run(command: &HshCommand) -> Result<(), Error> {
+    match command {
+        HshCommand::Accuracy { bands, json } => {
+            let report = accuracy_report(*bands).map_err(|e| Error::Usage(e.to_string()))?;
+            if *json {
+                println!("{}", report.to_json());
+            } else {
+                println!("{report}");
+            }
+        }
+        HshCommand::Bench => println!("{:#}", benchmark()),
+    }
+    Ok(())
+}
 
 /// Median over [`REPETITIONS`] of the ns per call of `batch` calls of `f`.
 fn time_ns(batch: usize, mut f: impl FnMut(usize)) -> f64 {
@@ -110,8 +133,6 @@ fn rotation_figure<const N2: usize>() -> f64 {
 /// interpolation, the z-rotation by φo and the RGB dot product; plus the
 /// bake time (s, all threads) and table size (bytes) of that table.
 fn brdf_table_figures<const N2: usize>() -> Value {
-    use crate::brdf::hsh_table::HshBrdfTable;
-    use crate::brdf::{AnyBrdf, GgxConductor};
     let brdf: AnyBrdf = GgxConductor::new(Rgb::new(0.9, 0.7, 0.3), 0.3).into();
     let start = Instant::now();
     let table = HshBrdfTable::bake(&brdf, Coefficients::<N2>::BANDS);
