@@ -30,6 +30,7 @@
 //! Every [`LibraryError`] names the descriptor (with the line for syntax and
 //! schema errors) and, for data problems, the expected data path.
 
+pub mod admin;
 pub mod plot;
 
 use std::collections::{BTreeMap, HashMap};

@@ -2,19 +2,17 @@
 //! and add entries. The library ([`crate::brdf::library`]) does the work;
 //! these functions open it, print what it reports, and write the plot.
 
-use std::io::Write;
 use std::path::Path;
 
 use serde_json::json;
 
 use super::check_output;
 use crate::brdf::hsh_table::{BandReport, DEFAULT_TOLERANCE};
-use crate::brdf::library::{self as brdf_library, Entry, Library, LibraryError};
-use crate::brdf::measured::{MerlBrdf, RglBrdf};
+use crate::brdf::library::{self as brdf_library, admin, Entry, Library, LibraryError};
 use crate::cli::BrdfCommand;
 use crate::color::Rgb;
 use crate::error::Error;
-use crate::image_io::{self, atomic_write};
+use crate::image_io;
 use crate::scene::LibraryLocation;
 
 /// θo of `brdf show`'s albedo table, degrees.
@@ -281,157 +279,32 @@ fn plot(library: &Library, name: &str, output: &Path) -> Result<(), Error> {
     Ok(())
 }
 
-/// `brdf add FILE`: a new entry for a measured file, baked.
+/// `brdf add FILE`: a new entry for a measured file, baked
+/// ([`brdf_library::admin::add`]).
 fn add(location: &LibraryLocation, file: &Path, name: Option<&str>) -> Result<(), Error> {
-    let dir = brdf_library::resolve_library_dir(location.brdfs.as_deref());
-    let data_dir = brdf_library::resolve_data_dir(location.data.as_deref());
-    let library = Library::open(&dir, &data_dir).map_err(library_error)?;
-    let file_error = |message: String| Error::File {
-        path: file.to_path_buf(),
-        message,
-    };
-    // The model from the extension; the file must parse.
-    let extension = file
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    let (model, description) = match extension.as_deref() {
-        Some("bsdf") => {
-            let b = RglBrdf::load(file).map_err(|e| Error::Usage(e.to_string()))?;
-            ("rgl", b.description().trim().to_string())
+    let library = open_library(location)?;
+    let added = admin::add(&library, file, name).map_err(library_error)?;
+    let baked = &added.baked;
+    println!(
+        "added {} ({}): {} -> {}; {}{}",
+        added.name,
+        added.model.name(),
+        added.data,
+        added.descriptor.display(),
+        if baked.cacheable {
+            format!(
+                "{} bands, error {:.2} %",
+                baked.bands,
+                100.0 * baked.report.error(baked.bands)
+            )
+        } else {
+            "not cacheable".to_string()
+        },
+        if added.copied {
+            " (data copied into the data folder)"
+        } else {
+            ""
         }
-        Some("binary") => {
-            MerlBrdf::load(file).map_err(|e| Error::Usage(e.to_string()))?;
-            ("merl", String::new())
-        }
-        _ => {
-            return Err(file_error(
-                "expected an RGL .bsdf or a MERL .binary file".into(),
-            ))
-        }
-    };
-    let bytes = std::fs::read(file).map_err(|e| file_error(format!("cannot read: {e}")))?;
-    let sha = brdf_library::hex(&brdf_library::sha256(&bytes));
-    // The entry name: given, else from the file name.
-    let name = match name {
-        Some(n) => n.to_string(),
-        None => {
-            let stem = file
-                .file_stem()
-                .and_then(|s| s.to_str())
-                .unwrap_or("entry")
-                .to_ascii_lowercase()
-                .replace(['_', ' '], "-");
-            format!("{model}-{stem}")
-        }
-    };
-    let valid = !name.is_empty()
-        && name
-            .bytes()
-            .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'-' || b == b'_');
-    if !valid {
-        return Err(Error::Usage(format!(
-            "--name {name:?}: use lower-case letters, digits, '-' and '_'"
-        )));
-    }
-    let descriptor_path = dir.join(format!("{name}.toml"));
-    if library.entry(&name).is_ok() || descriptor_path.exists() {
-        return Err(Error::File {
-            path: descriptor_path,
-            message: format!("entry `{name}` already exists"),
-        });
-    }
-    // Data: referenced where it lies inside the data folder, else copied into it.
-    let (data_ref, copied) = place_data(file, &data_dir, &bytes)?;
-    let text = format!(
-        "name = {name:?}\nmodel = {model:?}\nprovenance = {:?}\nlicence = {:?}\n\n[source]\nfile = {:?}\nsha256 = {sha:?}\n",
-        format!(
-            "Added with `radcache brdf add` from {}{}",
-            file.display(),
-            if description.is_empty() {
-                String::new()
-            } else {
-                format!(" (\"{description}\")")
-            }
-        ),
-        "unknown: state the data's licence here",
-        data_ref,
     );
-    atomic_write(&descriptor_path, |w| w.write_all(text.as_bytes()))?;
-    // Bake; on failure remove what was written.
-    let baked = Library::open(&dir, &data_dir).and_then(|l| {
-        let entry = l.entry(&name)?.clone();
-        l.bake_and_write(&entry, None)
-    });
-    match baked {
-        Ok(b) => {
-            println!(
-                "added {name} ({model}): {} -> {}; {}{}",
-                data_ref,
-                descriptor_path.display(),
-                if b.cacheable {
-                    format!(
-                        "{} bands, error {:.2} %",
-                        b.bands,
-                        100.0 * b.report.error(b.bands)
-                    )
-                } else {
-                    "not cacheable".to_string()
-                },
-                if copied {
-                    " (data copied into the data folder)"
-                } else {
-                    ""
-                }
-            );
-            Ok(())
-        }
-        Err(e) => {
-            let _ = std::fs::remove_file(&descriptor_path);
-            if copied {
-                let _ = std::fs::remove_file(data_dir.join(&data_ref));
-            }
-            Err(library_error(e))
-        }
-    }
-}
-
-/// The descriptor's `file` for `file`: its path relative to the data folder
-/// when it lies inside it; else a copy in `<data>/brdf/added/` (relative);
-/// else, when the data folder is not writable, its absolute path.
-fn place_data(file: &Path, data_dir: &Path, bytes: &[u8]) -> Result<(String, bool), Error> {
-    let absolute = std::fs::canonicalize(file).map_err(|e| Error::File {
-        path: file.to_path_buf(),
-        message: format!("cannot resolve: {e}"),
-    })?;
-    if let Ok(data) = std::fs::canonicalize(data_dir) {
-        if let Ok(relative) = absolute.strip_prefix(&data) {
-            return Ok((relative.display().to_string(), false));
-        }
-    }
-    let file_name = absolute
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "data".into());
-    let relative = format!("brdf/added/{file_name}");
-    let target = data_dir.join(&relative);
-    if target.exists() {
-        return Err(Error::File {
-            path: target,
-            message: "a different file of that name is already in the data folder".into(),
-        });
-    }
-    // A data folder without write bits (a shared, read-only copy) is never
-    // written, even by a user whom the permissions would not stop.
-    let writable = |p: &Path| std::fs::metadata(p).is_ok_and(|m| !m.permissions().readonly());
-    let brdf_dir = data_dir.join("brdf");
-    let may_write = writable(data_dir) && (!brdf_dir.exists() || writable(&brdf_dir));
-    let copied = may_write
-        .then(|| std::fs::create_dir_all(data_dir.join("brdf/added")).ok())
-        .flatten()
-        .and_then(|()| atomic_write(&target, |w| w.write_all(bytes)).ok());
-    match copied {
-        Some(()) => Ok((relative, true)),
-        None => Ok((absolute.display().to_string(), false)),
-    }
+    Ok(())
 }
