@@ -28,6 +28,7 @@ use serde_json::json;
 
 use crate::camera::PerspectiveCamera;
 use crate::compare::{compare, heatmap, Metrics};
+use crate::draw::{grid, Raster};
 use crate::image_io::Image;
 use crate::integrators::{render_with, IntegratorKind};
 use crate::scene::Scene;
@@ -39,6 +40,8 @@ pub const DEFAULT_PATH_SPP: [u32; 5] = [16, 32, 64, 128, 256];
 pub const MAX_SEEDS: u32 = 64;
 /// spp of the path-traced reference when none is given.
 pub const DEFAULT_REFERENCE_SPP: u32 = 2048;
+/// White pixels between the panels of [`Validation::side_by_side`].
+const PANEL_GAP: usize = 4;
 
 /// One configuration's renders (one per seed) and their error.
 #[derive(Clone, Debug)]
@@ -283,24 +286,16 @@ impl Validation {
                 .total_cmp(&(b.seconds.ln() - cache.run.seconds.ln()).abs())
         })?;
         let (w, h) = (reference.width, reference.height);
-        let panels = [reference, &pt.image, &cache.run.image];
-        let mut maps: Vec<Vec<u8>> = vec![vec![0u8; 3 * w * h]];
-        for img in [&pt.image, &cache.run.image] {
-            maps.push(heatmap(img, reference).ok()?.2);
+        let mut panels: Vec<Raster> = [reference, &pt.image, &cache.run.image]
+            .iter()
+            .map(|image| Raster::from_bytes(w, h, image.to_srgb8(exposure)))
+            .collect();
+        panels.push(Raster::new(w, h, [0; 3]));
+        for image in [&pt.image, &cache.run.image] {
+            let (_, _, map) = heatmap(image, reference).ok()?;
+            panels.push(Raster::from_bytes(w, h, map));
         }
-        let tone: Vec<Vec<u8>> = panels.iter().map(|i| i.to_srgb8(exposure)).collect();
-        let (cols, gap) = (3usize, 4usize);
-        let (out_w, out_h) = (cols * w + (cols - 1) * gap, 2 * h + gap);
-        let mut out = vec![255u8; 3 * out_w * out_h];
-        for (row, images) in [&tone, &maps].iter().enumerate() {
-            for (col, img) in images.iter().enumerate() {
-                for y in 0..h {
-                    let dst = 3 * ((row * (h + gap) + y) * out_w + col * (w + gap));
-                    out[dst..dst + 3 * w].copy_from_slice(&img[3 * y * w..3 * (y + 1) * w]);
-                }
-            }
-        }
-        Some((out_w, out_h, out))
+        Some(grid(&panels, 3, PANEL_GAP, [255; 3]).into_parts())
     }
 }
 

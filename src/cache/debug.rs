@@ -4,6 +4,7 @@
 //! overture pass that created it (coarse = red … fine = blue). Where the dots
 //! crowd is where the gathers — the cache's cost — went.
 
+use crate::draw::Raster;
 use crate::image_io::Image;
 
 /// One record as the view draws it.
@@ -28,33 +29,14 @@ const PASS_COLOURS: [[u8; 3]; 5] = [
 /// 8-bit sRGB RGB bytes (rows from the top) of the placement view over `image`.
 pub fn record_view(image: &Image, records: &[RecordMark], exposure_stops: f32) -> Vec<u8> {
     let (w, h) = (image.width, image.height);
-    let mut rgb: Vec<u8> = image
-        .to_srgb8(exposure_stops)
-        .into_iter()
-        .map(|v| v / 3)
-        .collect();
-    let mut put = |x: i64, y: i64, colour: [u8; 3]| {
-        if x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h {
-            let i = 3 * (y as usize * w + x as usize);
-            rgb[i..i + 3].copy_from_slice(&colour);
-        }
-    };
+    let dimmed = image.to_srgb8(exposure_stops).into_iter().map(|v| v / 3);
+    let mut view = Raster::from_bytes(w, h, dimmed.collect());
     for r in records {
         let colour = PASS_COLOURS[(r.pass as usize).min(PASS_COLOURS.len() - 1)];
         let (cx, cy) = (r.pixel[0] as f32 + 0.5, r.pixel[1] as f32 + 0.5);
         let radius = r.radius_pixels.min((w + h) as f32);
-        // Circle outline: enough steps for one pixel per step.
-        let steps = ((2.0 * std::f32::consts::PI * radius).ceil() as usize).clamp(8, 4096);
-        let dim = colour.map(|c| c / 2);
-        for s in 0..steps {
-            let a = 2.0 * std::f32::consts::PI * s as f32 / steps as f32;
-            put(
-                (cx + radius * a.cos()).floor() as i64,
-                (cy + radius * a.sin()).floor() as i64,
-                dim,
-            );
-        }
-        put(cx as i64, cy as i64, colour);
+        view.circle(cx, cy, radius, colour.map(|c| c / 2));
+        view.put(cx as i64, cy as i64, colour);
     }
-    rgb
+    view.into_parts().2
 }
