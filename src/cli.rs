@@ -24,18 +24,21 @@ pub struct GlobalArgs {
     /// The BRDF library folder (default: ./brdfs, then the repository's brdfs/).
     #[arg(long, global = true, env = "RADCACHE_BRDFS", value_name = "DIR")]
     pub brdfs: Option<PathBuf>,
-    /// Folder of third-party data (measured BRDFs, glTF samples); never committed.
+    /// Folder of third-party data (measured BRDFs, glTF samples; default: the
+    /// repository's ../shared/data); never committed.
     #[arg(long, global = true, env = "RADCACHE_DATA", value_name = "DIR")]
     pub data: Option<PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Render a scene to EXR (and optionally a PNG preview and stats JSON).
+    /// Render a scene to EXR (and optionally a PNG preview, the record-placement
+    /// view and stats JSON).
     Render(RenderArgs),
-    /// Compare a test EXR against a reference EXR: RMSE, relMSE, mean luminance, FLIP.
+    /// Compare a test EXR against a reference EXR: RMSE, relMSE, mean luminance, LDR-FLIP.
     Compare(CompareArgs),
-    /// Measure ray and path-sample throughput on a scene.
+    /// Measure BVH build time, ray throughput and the samples/s of a full render
+    /// (with --integrator, default path) on a scene.
     Bench(BenchArgs),
     /// Hemispherical harmonics: accuracy report and micro-benchmarks.
     #[command(subcommand)]
@@ -45,7 +48,7 @@ pub enum Command {
     #[command(subcommand)]
     Brdf(BrdfCommand),
     /// Path tracer at increasing spp and the cache integrators vs a reference:
-    /// time, relMSE, RMSE, FLIP and the equal-error speed-up.
+    /// time, relMSE, RMSE, LDR-FLIP and the equal-error speed-up.
     Validate(ValidateArgs),
 }
 
@@ -74,7 +77,7 @@ pub struct ValidateArgs {
     #[command(flatten)]
     pub options: RenderOptions,
     /// Side-by-side PNG: reference, path tracer at about the cache's time, the
-    /// first cache, and their FLIP heat maps.
+    /// first cache, and below the last two their LDR-FLIP heat maps against the reference.
     #[arg(long, value_name = "OUT.png")]
     pub png: Option<PathBuf>,
     /// Exposure of the PNG panels in stops.
@@ -91,8 +94,9 @@ pub struct ValidateArgs {
 /// ./brdfs, else the repository's brdfs/), data files come from `--data DIR`.
 #[derive(Debug, Subcommand)]
 pub enum BrdfCommand {
-    /// Every entry: name, model, HSH band count meeting its tolerance (or
-    /// "not cacheable") and the relative L2 projection error there.
+    /// Every entry: name, model, HSH band count (the descriptor's, else the
+    /// smallest meeting its tolerance, or "not cacheable"), the relative L2
+    /// projection error there, and whether its table is baked.
     List {
         /// Print one JSON array instead of a table.
         #[arg(long)]
@@ -115,7 +119,7 @@ pub enum BrdfCommand {
         #[arg(long)]
         name: Option<String>,
     },
-    /// Bake the HSH table of one entry (or all) into brdfs/baked/NAME.hsh.
+    /// Bake the HSH table of one entry (or all) into baked/NAME.hsh of the library folder.
     Bake {
         /// Library entry name.
         #[arg(required_unless_present = "all", conflicts_with = "all")]
@@ -123,11 +127,13 @@ pub enum BrdfCommand {
         /// Bake every entry.
         #[arg(long)]
         all: bool,
-        /// Band count (1..=10; default: the descriptor's, else the smallest meeting the tolerance).
+        /// Band count (1..=10; default: the descriptor's, else the smallest meeting
+        /// the tolerance, else 10 for a not-cacheable entry).
         #[arg(long, value_parser = clap::value_parser!(u8).range(1..=10))]
         bands: Option<u8>,
     },
-    /// Polar plots (plane of incidence) of f·cos θi and its HSH reconstruction at several θo.
+    /// Polar plots (plane of incidence) of the luminance of f·cos θi and of its
+    /// HSH reconstruction at θo = 0°, 30°, 60°, 75° (bakes the table if it is not baked).
     Plot {
         /// Library entry name.
         name: String,
@@ -148,7 +154,8 @@ pub enum HshCommand {
         #[arg(long)]
         json: bool,
     },
-    /// ns per basis evaluation, gather projection and record rotation (JSON).
+    /// ns per basis evaluation, gather projection, record rotation and BRDF-table
+    /// lookup, plus bake and tilt-table build times (JSON).
     Bench,
 }
 
@@ -176,8 +183,9 @@ pub struct RenderOptions {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Index of the glTF perspective camera to render (default: the first; a
-    /// camera framing the scene when there is none).
+    /// Index of the glTF perspective camera to render (default: the .toml render
+    /// description's camera, else the first; a camera framing the scene when
+    /// there is none).
     #[arg(long)]
     pub camera: Option<usize>,
     /// Equirectangular environment map (EXR) lighting the scene, importance-sampled.
@@ -186,33 +194,39 @@ pub struct RenderOptions {
     /// Allow glTF buffer and image URIs outside the scene's folder.
     #[arg(long)]
     pub allow_external_uris: bool,
-    /// Irradiance-cache quality κ (larger: smaller record radii, more records).
+    /// Both caches: quality κ of the interpolation metric — a record serves points
+    /// where κ × its error is below 1, so larger κ means smaller supports R/κ and
+    /// more records (the final pass uses 0.7 κ).
     #[arg(long, value_name = "κ", default_value_t = settings::DEFAULT_CACHE_QUALITY)]
     pub quality: f32,
-    /// Both caches: smallest record validity radius, in pixel footprints at the
-    /// record (a floor on record density; Tabellion & Lamorlette 2004).
+    /// Both caches: smallest support R/κ of a record, in pixel footprints at the
+    /// record (a cap on record density; Tabellion & Lamorlette 2004).
     #[arg(long, value_name = "PX", default_value_t = settings::DEFAULT_CACHE_MIN_RADIUS_PIXELS)]
     pub min_radius_pixels: f32,
-    /// Both caches: largest record validity radius, in pixel footprints at the record.
+    /// Both caches: largest record radius R, in pixel footprints at the record
+    /// (radiance cache: divided by sqrt(n/2) for a record of n bands).
     #[arg(long, value_name = "PX", default_value_t = settings::DEFAULT_CACHE_MAX_RADIUS_PIXELS)]
     pub max_radius_pixels: f32,
-    /// Both caches: normal cutoff α_max of the interpolation metric, in degrees
-    /// (default: 10 for the irradiance cache, 25 for the radiance cache, whose
-    /// records are rotated into the query frame).
+    /// Both caches: normal cutoff α_max of the tabellion-lamorlette metric, in
+    /// degrees (default: 10 for the irradiance cache, 25 for the radiance cache,
+    /// whose records are rotated into the query frame); the ward metric has none.
     #[arg(long, value_name = "DEG")]
     pub max_angle: Option<f32>,
     /// Both caches: gather strata per record, M in θ × 3M in φ (default 16 × 48 = 768
     /// rays; N ≈ πM keeps the strata square).
     #[arg(long, value_name = "M", value_parser = clap::value_parser!(u32).range(1..=147))]
     pub gather: Option<u32>,
-    /// Irradiance-cache error metric.
+    /// Both caches: the error metric that weights records in interpolation and
+    /// decides where the overture places new ones.
     #[arg(long, value_enum, default_value_t = settings::CacheMetric::TabellionLamorlette)]
     pub cache_metric: settings::CacheMetric,
     /// Radiance cache: force every untextured material (and base-colour-textured metal) to N HSH bands (2..=10;
-    /// default: per material, the smallest count within --tolerance).
+    /// default: per material, the smallest count within --tolerance; a BRDF-library
+    /// entry's baked table).
     #[arg(long, value_name = "N")]
     pub bands: Option<usize>,
-    /// Radiance cache: relative L2 projection error a material's band count must meet.
+    /// Radiance cache: relative L2 projection error a glTF material's band count
+    /// must meet (BRDF-library entries keep their own tolerance).
     #[arg(long, default_value_t = settings::DEFAULT_RADIANCE_TOLERANCE)]
     pub tolerance: f64,
     /// Radiance cache: the band pilot — measure, for materials beyond --tolerance,
@@ -252,7 +266,7 @@ pub struct RenderArgs {
     pub output: PathBuf,
     #[command(flatten)]
     pub options: RenderOptions,
-    /// Also write a tone-mapped sRGB PNG preview.
+    /// Also write an 8-bit sRGB PNG preview (× 2^exposure, clamped to 1).
     #[arg(long, value_name = "PREVIEW.png")]
     pub png: Option<PathBuf>,
     /// Exposure of the PNG preview in stops.
@@ -261,10 +275,12 @@ pub struct RenderArgs {
     /// Write render statistics as JSON.
     #[arg(long, value_name = "STATS.json")]
     pub stats_json: Option<PathBuf>,
-    /// Irradiance cache: write the record-placement view (PNG).
+    /// Cache integrators: write the record-placement view (PNG): the image dimmed,
+    /// each record's radius R (a circle) and centre coloured by overture pass
+    /// (radiance cache: the records at camera hits; path tracer: no records).
     #[arg(long, value_name = "OUT.png")]
     pub debug_records: Option<PathBuf>,
-    /// No progress bar and no summary on stderr.
+    /// No progress bar, notes or summary on stderr (warnings still print).
     #[arg(short, long)]
     pub quiet: bool,
 }
@@ -278,14 +294,14 @@ pub struct CompareArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Write a false-colour error heat map (PNG).
+    /// Write the per-pixel LDR-FLIP error as a heat map (PNG, FLIP's magma colour map).
     #[arg(long, value_name = "OUT.png")]
     pub heatmap: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// Scene file (default: the repository's scenes/cbox_glossy/cbox.gltf).
+    /// Scene file (default: scenes/cbox_glossy/cbox.gltf here, else the repository's).
     pub scene: Option<PathBuf>,
     #[command(flatten)]
     pub options: RenderOptions,

@@ -199,7 +199,8 @@ pub enum CacheMetric {
     Ward,
 }
 
-/// Irradiance-cache parameters (defaults above).
+/// Cache parameters (defaults above): the irradiance cache's, and the radiance
+/// cache's too except its gather strata and α_max ([`RadianceSettings`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct CacheSettings {
     pub quality: f32,

@@ -1,12 +1,12 @@
-//! `radcache bench`: throughput of the ray kernel and of the path tracer on a
+//! `radcache bench`: throughput of the ray kernel and of a full render on a
 //! scene (default: the glossy Cornell box), reported as medians over runs.
 //!
 //! - BVH build seconds.
 //! - Primary-plus-bounce rays/s: one camera ray per pixel and, from each hit, one
 //!   cosine-distributed bounce ray (closest hit), all threads.
-//! - Path samples/s: the full `path` integrator at the given spp and max depth
-//!   (pixels × spp / render seconds), the figure Mitsuba's `render_mitsuba.py`
-//!   reports as samples_per_s.
+//! - Path samples/s: a full render with `--integrator` (default `path`) at the
+//!   given spp and max depth (pixels × spp / render seconds), the figure
+//!   Mitsuba's `render_mitsuba.py` reports as samples_per_s.
 
 use std::path::PathBuf;
 use std::time::Instant;
