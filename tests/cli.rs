@@ -91,6 +91,46 @@ fn renders_default_scene_with_png_and_stats() {
     assert_eq!(names.len(), 3, "{names:?}");
 }
 
+/// Without `--quiet` a render ends with a two-line summary on stderr:
+/// integrator, resolution, spp, time, then every file written.
+#[test]
+fn render_ends_with_a_summary() {
+    let dir = temp_dir("summary");
+    let (exr, png, json) = (
+        dir.join("out.exr"),
+        dir.join("out.png"),
+        dir.join("stats.json"),
+    );
+    let o = radcache(&[
+        "render",
+        &repo("scenes/cbox_glossy/cbox.gltf"),
+        "-o",
+        exr.to_str().unwrap(),
+        "--png",
+        png.to_str().unwrap(),
+        "--stats-json",
+        json.to_str().unwrap(),
+        "--spp",
+        "1",
+        "--width",
+        "16",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 2, "{err}");
+    for needle in ["cbox.gltf: path, 16x16, 1 spp, ", " s total"] {
+        assert!(lines[0].contains(needle), "{needle:?} not in {err}");
+    }
+    let wrote = format!(
+        "  wrote {}, {} (preview), {} (stats)",
+        exr.display(),
+        png.display(),
+        json.display()
+    );
+    assert_eq!(lines[1], wrote);
+}
+
 /// `--env` loads an equirectangular EXR: a constant map of radiance 0.25 around
 /// the scene replaces the default white environment, so background pixels read 0.25.
 #[test]

@@ -1,5 +1,7 @@
 //! `radcache render`: one render of a scene to EXR, with the optional PNG
-//! preview, record-placement view and stats JSON, each written atomically.
+//! preview, record-placement view and stats JSON, each written atomically,
+//! then (unless `--quiet`) a summary on stderr: integrator, resolution, spp,
+//! time, and the files written.
 
 use std::time::Instant;
 
@@ -14,7 +16,8 @@ use crate::image_io;
 use crate::integrators::render_with_report;
 use crate::scene;
 
-/// Render `args.scene` to `args.output` (and the optional outputs).
+/// Render `args.scene` to `args.output` (and the optional outputs); unless
+/// `--quiet`, end with a two-line summary on stderr.
 pub fn run(args: &RenderArgs) -> Result<(), Error> {
     check_output(&args.output, "exr")?;
     if let Some(p) = &args.png {
@@ -105,17 +108,35 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         write_json(p, &stats)?;
     }
     if !args.quiet {
+        // The summary: what was rendered, how long it took, what was written.
         eprintln!(
-            "{}: {}x{} {} spp in {:.2} s ({:.2} M samples/s, {:.2} M rays/s) -> {}",
+            "{}: {}, {}x{}, {} spp, {:.2} s total (render {:.2} s, {:.2} M samples/s)",
             args.scene.display(),
+            settings.integrator.name(),
             settings.width,
             settings.height,
             settings.spp,
+            seconds,
             out.seconds,
             c.samples as f64 / out.seconds.max(1e-9) * 1e-6,
-            (c.rays + c.shadow_rays) as f64 / out.seconds.max(1e-9) * 1e-6,
-            args.output.display()
         );
+        eprintln!("  wrote {}", written(args).join(", "));
     }
     Ok(())
+}
+
+/// The files a successful render has written, each with what it is.
+fn written(args: &RenderArgs) -> Vec<String> {
+    let optional = [
+        (&args.png, "preview"),
+        (&args.debug_records, "record view"),
+        (&args.stats_json, "stats"),
+    ];
+    std::iter::once(args.output.display().to_string())
+        .chain(
+            optional.iter().filter_map(|(path, what)| {
+                path.as_ref().map(|p| format!("{} ({what})", p.display()))
+            }),
+        )
+        .collect()
 }
