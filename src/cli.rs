@@ -221,8 +221,8 @@ pub struct RenderOptions {
     #[arg(long, value_enum, default_value_t = settings::CacheMetric::TabellionLamorlette)]
     pub cache_metric: settings::CacheMetric,
     /// Radiance cache: force every untextured material (and base-colour-textured metal) to N HSH bands (2..=10;
-    /// default: per material, the smallest count within --tolerance; a BRDF-library
-    /// entry's baked table).
+    /// default: a BRDF-library entry's baked count, else per material the smallest
+    /// count within --tolerance).
     #[arg(long, value_name = "N")]
     pub bands: Option<usize>,
     /// Radiance cache: relative L2 projection error a glTF material's band count
