@@ -5,13 +5,13 @@
 //! validated against the path tracer. See `../README.md` and ARCHITECTURE.md.
 
 pub mod accel;
-pub mod bench;
 pub mod brdf;
 pub mod cache;
 pub mod cli;
 pub mod color;
 pub mod commands;
 pub mod compare;
+pub mod draw;
 pub mod error;
 pub mod film;
 pub mod geometry;

@@ -10,15 +10,13 @@ use std::path::Path;
 use glam::{Quat, Vec3};
 use radcache::brdf::hsh_table::HshBrdfTable;
 use radcache::brdf::{AnyBrdf, GgxConductor, ModifiedPhong};
-use radcache::cache::radiance::{rotate_into, rotate_into_first_order, ShadingMode};
-use radcache::cache::radiance_gather::{
-    gather_radiance, BoundaryTables, RadianceGather,
-};
 use radcache::cache::hemisphere::{HemisphereQuery, Strata};
+use radcache::cache::radiance::{rotate_into, rotate_into_first_order, ShadingMode};
+use radcache::cache::radiance_gather::{gather_radiance, BoundaryTables, RadianceGather};
 use radcache::color::Rgb;
-use radcache::integrators::gather_estimator;
 use radcache::compare::compare;
 use radcache::hsh::RgbCoefficients;
+use radcache::integrators::gather_estimator;
 use radcache::integrators::{render_with, render_with_report};
 use radcache::math::Frame;
 use radcache::scene::description::{Material, PunctualLight};
