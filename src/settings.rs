@@ -76,21 +76,21 @@ pub const DEFAULT_RADIANCE_GATHER_PHI: u32 = DEFAULT_CACHE_GATHER_PHI;
 pub const DEFAULT_RADIANCE_TOLERANCE: f64 = 0.10;
 
 /// Radiance cache: light samples and BRDF continuations per camera-path
-/// vertex whose BRDF the cache does not serve (integrators/radiance_cache.rs,
-/// "Vertex splitting"). Measured on the five validate scenes (README): k = 2
+/// vertex whose BRDF the cache does not serve (integrators/radiance_cache/mod.rs,
+/// "Vertex samples"). Measured on the five validate scenes (README): k = 2
 /// has the lowest error × time or within 15 % of it on each; k = 4 wins on
 /// the two sphere scenes and loses 20–90 % on the others.
 pub const DEFAULT_RADIANCE_VERTEX_SAMPLES: u32 = 2;
-/// Largest per-material k the splitting pilot may choose
-/// (`cache::splitting`): beyond it the 1/k variance term is small next to
+/// Largest per-material k the vertex-sample pilot may choose
+/// (`integrators::radiance_cache::vertex_sample_pilot`): beyond it the 1/k variance term is small next to
 /// the camera sample's own on every scene measured.
 pub const MAX_RADIANCE_VERTEX_SAMPLES: u32 = 16;
 
 /// Estimates per camera-path vertex the radiance cache does not serve
-/// (integrators/radiance_cache.rs, "Vertex splitting").
+/// (integrators/radiance_cache/mod.rs, "Vertex samples").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VertexSamples {
-    /// Per material, from the splitting pilot (`cache::splitting`).
+    /// Per material, from the vertex-sample pilot (`integrators::radiance_cache::vertex_sample_pilot`).
     Auto,
     /// The same k for every material.
     Fixed(u32),
@@ -98,7 +98,7 @@ pub enum VertexSamples {
 
 impl VertexSamples {
     /// The fixed k, or [`DEFAULT_RADIANCE_VERTEX_SAMPLES`] for `Auto` (the
-    /// band pilot's k, and the k of materials the splitting pilot saw too
+    /// band pilot's k, and the k of materials the vertex-sample pilot saw too
     /// rarely to measure).
     pub fn fixed_or_default(self) -> u32 {
         match self {
@@ -165,7 +165,7 @@ pub struct RadianceSettings {
     /// α_max of the interpolation metric (the irradiance cache's is
     /// `CacheSettings::max_angle_degrees`).
     pub max_angle_degrees: f32,
-    /// Let the band pilot (`cache::pilot`) cache materials the tolerance
+    /// Let the band pilot (`integrators::radiance_cache::band_pilot`) cache materials the tolerance
     /// rejects where the scene shows it errs less than path tracing them.
     pub pilot: bool,
 }

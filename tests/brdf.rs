@@ -25,10 +25,8 @@
 //! Every random number comes from a fixed-seed PCG32, so the outcome is
 //! deterministic. Every tolerance says where it comes from.
 
-mod common;
+mod support;
 
-use common::chi2::{sidak, Chi2Test, HemisphereGrid};
-use common::Pcg32;
 use glam::{DVec3, Vec3};
 use radcache::brdf::measured::{fits, merl, MerlBrdf, RglBrdf};
 use radcache::brdf::{
@@ -38,6 +36,8 @@ use radcache::brdf::{
 use radcache::color::Rgb;
 use radcache::math::sampling::sample_uniform_hemisphere;
 use std::sync::OnceLock;
+use support::chi2::{sidak, Chi2Test, HemisphereGrid};
+use support::Pcg32;
 
 /// Outgoing polar angles of the sweep.
 const THETA_O_DEGREES: [f32; 4] = [0.0, 30.0, 60.0, 80.0];
@@ -529,7 +529,7 @@ enum Strategy {
 }
 
 /// Chi-square test of `brdf.sample` against `brdf.pdf` at `wo`.
-fn chi2_of(brdf: &Model, wo: Vec3, seed: u64) -> common::chi2::Chi2Outcome {
+fn chi2_of(brdf: &Model, wo: Vec3, seed: u64) -> support::chi2::Chi2Outcome {
     chi2_of_strategy(brdf, wo, seed, Strategy::Full)
 }
 
@@ -539,7 +539,7 @@ fn chi2_of_strategy(
     wo: Vec3,
     seed: u64,
     strategy: Strategy,
-) -> common::chi2::Chi2Outcome {
+) -> support::chi2::Chi2Outcome {
     let test = Chi2Test {
         grid: CHI2_GRID,
         samples: CHI2_SAMPLES,
@@ -1869,7 +1869,7 @@ fn white_furnace_measured() {
         for i in 0..nt {
             let t = (i as f64 + 0.5) * dt;
             for j in 0..np {
-                let wi = common::chi2::direction(t, (j as f64 + 0.5) * dp);
+                let wi = support::chi2::direction(t, (j as f64 + 0.5) * dp);
                 sum += brdf.eval(wo, wi).max_element() as f64 * t.cos() * t.sin() * dt * dp;
             }
         }

@@ -8,7 +8,7 @@
 //! (default `../shared/data`); when that file is absent they are skipped with
 //! a printed note.
 
-mod common;
+mod support;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -21,8 +21,8 @@ use radcache::brdf::library::{
 use radcache::brdf::AnyBrdf;
 use radcache::scene::{self, LibraryLocation, SceneOptions};
 
-use common::chi2::{direction, sidak, Chi2Test, HemisphereGrid};
-use common::Pcg32;
+use support::chi2::{direction, sidak, Chi2Test, HemisphereGrid};
+use support::Pcg32;
 
 fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)

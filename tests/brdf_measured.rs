@@ -5,7 +5,7 @@
 //! Data: `$RADCACHE_DATA`, else `<crate>/../shared/data`; the tests fail with
 //! a message naming the folder when the files are absent.
 
-mod common;
+mod support;
 
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::path::PathBuf;
@@ -16,8 +16,8 @@ use radcache::brdf::measured::merl::{self, MerlBrdf};
 use radcache::brdf::measured::{MeasuredError, RglBrdf};
 use radcache::color::{luminance, Rgb};
 
-use common::chi2::{sidak, Chi2Test, HemisphereGrid};
-use common::Pcg32;
+use support::chi2::{sidak, Chi2Test, HemisphereGrid};
+use support::Pcg32;
 
 const RGL_FILES: [&str; 4] = [
     "paper_white_rgb",
@@ -593,8 +593,8 @@ fn merl_synthesised_from_fit_reads_back() {
     let mut rel = Vec::new();
     for _ in 0..20_000 {
         let theta = |r: &mut Pcg32| (r.next_f32() as f64).acos().min(1.37);
-        let wo = common::chi2::direction(theta(&mut rng), rng.next_f32() as f64 * 2.0 * PI);
-        let wi = common::chi2::direction(theta(&mut rng), rng.next_f32() as f64 * 2.0 * PI);
+        let wo = support::chi2::direction(theta(&mut rng), rng.next_f32() as f64 * 2.0 * PI);
+        let wi = support::chi2::direction(theta(&mut rng), rng.next_f32() as f64 * 2.0 * PI);
         let (got, exact) = (brdf.eval(wo, wi), fit.eval(wo, wi));
         rel.push(((got - exact).abs() / exact).max_element());
     }

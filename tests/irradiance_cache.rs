@@ -1,8 +1,9 @@
 //! The irradiance cache: gradients against finite differences, convergence to
 //! the path tracer, determinism across thread counts, neighbour clamping.
 
-#[path = "support/scenes.rs"]
-mod scenes;
+mod support;
+
+use support::scenes;
 
 use std::path::{Path, PathBuf};
 

@@ -2,8 +2,9 @@
 //! differences, rotation in use (exact and first-order), convergence to the path tracer, graceful
 //! degradation at low band counts, the path-traced fallback, determinism.
 
-#[path = "support/scenes.rs"]
-mod scenes;
+mod support;
+
+use support::scenes;
 
 use std::path::Path;
 
@@ -67,7 +68,7 @@ fn gather6(
 /// curvature across neighbouring strata, so it may only be larger; it must
 /// be within [1, 4]× the spread (measured 3.5× and 2.3× at the two points,
 /// the first near the occluder's shadow edge; ±18 % is the spread's own
-/// sampling error with 64 gathers) — the splitting pilot weighs the
+/// sampling error with 64 gathers) — the vertex-sample pilot weighs the
 /// records' noise against pixel variance with it.
 #[test]
 fn gather_noise_estimate_matches_the_spread_of_gathers() {
@@ -463,7 +464,7 @@ fn non_cacheable_material_falls_back_to_path_tracing() {
     assert_eq!(pt.image.pixels, rc.image.pixels);
 }
 
-/// Vertex splitting on [`sharp_scene`] (path traced everywhere, so the
+/// Vertex samples on [`sharp_scene`] (path traced everywhere, so the
 /// split is all the cache integrator changes): k = 1, 4 estimates per camera
 /// vertex at 16 spp against a 1024-spp path-traced reference of another
 /// seed. Splitting is unbiased — the mean luminance stays within 1 % (the
@@ -501,9 +502,9 @@ fn vertex_splitting_is_unbiased_and_lowers_the_error() {
     );
 }
 
-/// The splitting pilot (`--vertex-samples auto`) on [`sharp_scene`], where
+/// The vertex-sample pilot (`--vertex-samples auto`) on [`sharp_scene`], where
 /// nothing is cached and all of the error is pixel variance (the case its
-/// model describes exactly, `cache::splitting`): against a 1024-spp
+/// model describes exactly, `integrators::radiance_cache::vertex_sample_pilot`): against a 1024-spp
 /// path-traced reference of another seed at 16 spp, it is unbiased (mean
 /// luminance within 1 %, as for fixed k above) and its error × rays (every
 /// ray of the render, the pilot's included) is within 1.5× of the best
@@ -552,7 +553,7 @@ fn splitting_pilot_is_as_efficient_as_the_best_fixed_k() {
 }
 
 /// Same seed, 1 and 2 threads: bit-identical images, records and counters,
-/// with either rotation mode and with the splitting pilot.
+/// with either rotation mode and with the vertex-sample pilot.
 #[test]
 fn same_seed_same_image_for_any_thread_count() {
     let scene = glossy_floor_scene(0.5);
@@ -884,7 +885,7 @@ fn glossy_variant_table_floor_matches_mitsuba() {
     assert!((a / b - 1.0).abs() < 0.02, "floor mean ratio {}", a / b);
 }
 
-/// The band pilot's decisions (`cache::pilot`) at 256², 64 spp, defaults, on
+/// The band pilot's decisions (`integrators::radiance_cache::band_pilot`) at 256², 64 spp, defaults, on
 /// two scenes whose end-to-end outcome was measured with `radcache render …
 /// --pilot on|off` + `radcache compare` (README, known issues): the rough-metal
 /// room, where caching its floor at 10 bands halves the error × time

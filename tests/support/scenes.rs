@@ -1,7 +1,5 @@
 //! Procedural test scenes built directly as `SceneDescription`s (no loader).
 
-#![allow(dead_code)] // each test crate uses a subset
-
 use std::path::Path;
 
 use glam::{Affine3A, Vec2, Vec3, Vec4};

@@ -1,7 +1,8 @@
 //! The HSH radiance-cache integrator (`--integrator radiance-cache`):
 //! glossy and diffuse indirect light from interpolated, rotated HSH records
 //! shaded by one dot product with the pre-projected BRDF (Křivánek et al.,
-//! TVCG 2005); the machinery is in [`crate::cache::radiance`].
+//! TVCG 2005); the data structures are in [`crate::cache::radiance`]; which material is
+//! cached how in [`materials`].
 //!
 //! Per pixel sample, at a vertex of depth d ∈ {1, 2} whose material is
 //! cached (its BRDF table meets the band tolerance; it is untextured, or a
@@ -12,7 +13,7 @@
 //! surfaces they hit first), so a BRDF ray would only collect emission, which
 //! MIS gives almost entirely to the light sample at such vertices: without an
 //! environment light the path ends and the light sample takes weight 1
-//! (`path::BrdfStrategy::None`); with one, the BRDF ray stays for its MIS. Vertices that are not cached
+//! (`transport::BrdfStrategy::None`); with one, the BRDF ray stays for its MIS. Vertices that are not cached
 //! (sharp materials, other textures, a cache miss, depth > 2) are path traced with
 //! BRDF importance sampling; their continuation reaches depth 2, where the
 //! depth-2 records placed by the overture's probes serve it.
@@ -25,23 +26,23 @@
 //! Bias: interpolation only — each record's gather has the depth budget of
 //! its vertex, so the cache converges to the path tracer as records densify.
 //!
-//! # Vertex splitting
+//! # Vertex samples (trajectory splitting)
 //! Where the cache serves a camera vertex fully (a Table material) the
 //! pixel estimate's variance is the direct light's and the antialiasing's;
 //! where it does not (path-traced materials, the specular remainder of a
 //! Lambertian split, a miss) the BRDF-sampled continuation dominates it, and
 //! a whole camera sample is an expensive way to draw another one. Such a
-//! vertex is split into k = `--vertex-samples` estimates (light sample and
+//! vertex takes k = `--vertex-samples` estimates (light sample and
 //! BRDF continuation, each an unbiased estimate of the vertex's reflected
 //! radiance), averaged: the vertex's own pair weighted 1/k
 //! ([`CachedPart::weight`]), the other k − 1 traced by the hook, each on its
 //! own forked sample stream (`Sampler::fork`: stratified across the
 //! pixel's samples like the vertex's own pair, and leaving the path's own
-//! requests where an unsplit path has them). Splitting is
+//! requests where a one-estimate path has them). This is
 //! trajectory splitting at the first vertex (Arvo & Kirk 1990, §3); Russian
 //! roulette sees the 1/k throughput, so deep segments are not multiplied.
-//! Only depth 1 splits (k paths, not k^d). k is `--vertex-samples` for
-//! every material, or per material from the splitting pilot
+//! Only depth 1 takes vertex samples (k paths, not k^d). k is `--vertex-samples` for
+//! every material, or per material from the vertex-sample pilot
 //! ([`crate::integrators::radiance_cache::vertex_sample_pilot`], `--vertex-samples auto`).
 
 pub mod band_pilot;
@@ -86,8 +87,8 @@ pub struct RadianceCacheIntegrator<'a> {
     pub params: PathParams,
     pub counters: &'a LookupCounters,
     /// Estimates k per camera-path vertex whose BRDF (or remainder) the
-    /// cache does not serve, per material (module doc, "Vertex splitting");
-    /// 1: no split.
+    /// cache does not serve, per material (module doc, "Vertex samples");
+    /// 1: one estimate.
     pub vertex_samples: &'a [u32],
 }
 
@@ -99,7 +100,7 @@ impl Integrator for RadianceCacheIntegrator<'_> {
 }
 
 impl RadianceCacheIntegrator<'_> {
-    /// The split hook: the cached part of vertex `v` (None: path traced),
+    /// The hook: the cached part of vertex `v` (None: path traced),
     /// plus, at the camera vertex, k − 1 extra estimates of what is path
     /// traced there (k of its material).
     fn vertex(
@@ -128,7 +129,7 @@ impl RadianceCacheIntegrator<'_> {
     /// The cached part of the camera vertex `v` plus `extras` extra
     /// estimates of what is path traced there, averaged with the vertex's
     /// own (`own`: weight 1/(extras + 1)) or without it (weight 0: the path
-    /// ends; the splitting pilot's separable form). `extra_estimate(e,
+    /// ends; the vertex-sample pilot's separable form). `extra_estimate(e,
     /// rays)` sees each extra estimate and the rays it took, `deep(v, s)`
     /// each cached vertex of their continuations (throughput `v.beta`
     /// within its estimate) and its cached part.

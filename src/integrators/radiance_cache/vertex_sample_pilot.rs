@@ -1,9 +1,10 @@
-//! The splitting pilot: the radiance cache's per-material vertex splitting
-//! factor k (integrators/radiance_cache.rs, "Vertex splitting"), chosen for
-//! the render's efficiency from a short pilot of the final pass.
+//! The vertex-sample pilot (`--vertex-samples auto`): the radiance cache's
+//! per-material number k of vertex samples (the module doc of
+//! [`super`], "Vertex samples"), chosen for the render's efficiency from a
+//! short pilot of the final pass.
 //!
 //! # Model
-//! A camera sample whose first vertex (material m) is split into k
+//! A camera sample whose first vertex (material m) takes k
 //! estimates (light sample + BRDF continuation of what the cache does not
 //! serve) has variance `V_A + V_B / k` and costs `c_0 + k c_B` rays (Arvo &
 //! Kirk 1990, §3): V_B is the variance of one estimate at a fixed vertex,
@@ -12,7 +13,7 @@
 //! relMSE's weights, the render's error × cost is
 //! `V(k) · T(k)`, `V = V_O + Σ_m (V_A,m + V_B,m / k_m)`,
 //! `T = T_fixed + C_O + Σ_m (c_0,m + k_m c_B,m)` (O: samples whose camera
-//! vertex is not split; T_fixed: the overture's and band pilot's rays per
+//! vertex takes one estimate; T_fixed: the overture's and band pilot's rays per
 //! final sample). Its stationary point in each k_m is
 //! `k_m = √(V_B,m · T / (V · c_B,m))`, solved by fixed-point iteration
 //! (for one material and T_fixed = 0 it is Arvo and Kirk's
@@ -26,7 +27,7 @@
 //! replicates of the final pass's spp each (each on its own sampler domain
 //! with the final pass's sample indices: two halves of one Sobol sequence
 //! are stratified against each other, and their difference would
-//! overstate the variance). A split camera vertex traces two extra
+//! overstate the variance). A camera vertex with vertex samples traces two extra
 //! estimates e_1, e_2 and drops its own (weight 0), so a sample is
 //! `A + (e_1 + e_2) / 2`. The final pass's samples are stratified
 //! (`math::sampler`), which shrinks the variance of a pixel's mean far
@@ -49,7 +50,7 @@
 //! The extras' rays give c_B, the rest c_0. Each channel is weighted by
 //! 1 / (m² + 0.01), m the pilot pixel's mean over both replicates (the
 //! relMSE of `radcache compare`). Sums are reduced in pixel order:
-//! deterministic. Materials split at fewer than [`MIN_VERTEX_SAMPLE_PIXELS`] pilot
+//! deterministic. Materials seen at fewer than [`MIN_VERTEX_SAMPLE_PIXELS`] pilot
 //! pixels keep the default k.
 //!
 //! # The error k does not change
@@ -69,8 +70,8 @@
 //! would take fresh gathers at the pilot's vertices to compare against)
 //! and any correlation between records' errors. glossy_floor's floor,
 //! reflecting its walls, has k-independent error the model does not see
-//! (its record term is 3.6e-5 of ≈ 1.7e-4): the pilot splits more than
-//! pays there (README, known issues), so `--vertex-samples auto` is opt-in.
+//! (docs/results.md §5.2): the pilot chooses more vertex samples than pay
+//! there, so `--vertex-samples auto` is opt-in.
 
 use glam::Vec2;
 use rayon::prelude::*;
@@ -87,7 +88,7 @@ use crate::settings::{
 use crate::stats::Counters;
 use crate::transport::{trace_camera, CachedPart, Vertex};
 
-/// Sampler domain of the splitting pilot's camera samples (replicate r in
+/// Sampler domain of the vertex-sample pilot's camera samples (replicate r in
 /// domain + r, sample indices 0..spp as in the final pass).
 pub const DOMAIN_VERTEX_SAMPLE_PILOT: u32 = 0x7370_6c74;
 /// Pixel stride of the pilot grid: 1/64 of the pixels, each with two
@@ -107,7 +108,7 @@ const EPSILON: f64 = crate::compare::RELMSE_EPSILON;
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct VertexSampleEstimate {
     /// Pilot pixels and samples whose camera vertex had this material and
-    /// was split.
+    /// took vertex samples.
     pub pixels: u64,
     pub samples: u64,
     /// V_B: relative variance of one estimate at a fixed vertex.
@@ -143,7 +144,7 @@ pub struct VertexSamplePrediction {
     pub rays_per_sample_chosen_k: f64,
 }
 
-/// One material's sums over a pilot pixel's samples split there: samples,
+/// One material's sums over a pilot pixel's samples with vertex samples there: samples,
 /// Σ (e_1 − e_2) per replicate, the extras' rays and the rest's.
 #[derive(Clone, Copy)]
 struct PixelTerm {
@@ -154,13 +155,13 @@ struct PixelTerm {
     rest_rays: u64,
 }
 
-/// A pilot pixel: each replicate's radiance sum, its split materials, and
-/// the unsplit samples' rays; `None` if a sample was not finite.
+/// A pilot pixel: each replicate's radiance sum, its materials with vertex samples, and
+/// the one-estimate samples' rays; `None` if a sample was not finite.
 struct PilotPixel {
     sums: [Rgb; 2],
     terms: Vec<PixelTerm>,
     samples: u64,
-    unsplit_rays: u64,
+    one_estimate_rays: u64,
     /// The variance the records' gather noise leaves in the pixel's mean,
     /// per channel ([`record_noise`]).
     record_noise: [f64; 3],
@@ -223,7 +224,7 @@ pub fn choose_vertex_samples(
                 sums: [Rgb::ZERO; 2],
                 terms: Vec::new(),
                 samples: 0,
-                unsplit_rays: 0,
+                one_estimate_rays: 0,
                 record_noise: [0.0; 3],
             };
             // (record, replicate, share a of the sample's radiance): the
@@ -245,13 +246,13 @@ pub fn choose_vertex_samples(
                 let hook = |v: &Vertex, s: &mut Sampler, c: &mut Counters| {
                     // A continuation's cached vertex: its part of the sample
                     // is v.beta · radiance / 2 (the mean of two extras).
-                    let deep = |v: &Vertex, split: &CachedPart| {
+                    let deep = |v: &Vertex, cached: &CachedPart| {
                         if integrator.record_weights(v, &mut weights) {
-                            let a = v.beta * split.radiance * 0.5;
+                            let a = v.beta * cached.radiance * 0.5;
                             shares.extend(weights.iter().map(|&(i, w)| (i, replicate, a * w)));
                         }
                     };
-                    let split = integrator.with_vertex_samples(
+                    let cached = integrator.with_vertex_samples(
                         scene,
                         v,
                         2,
@@ -269,12 +270,12 @@ pub fn choose_vertex_samples(
                         if n > 0 {
                             material = Some(v.hit.material);
                         }
-                        if let Some(split) = &split {
+                        if let Some(cached) = &cached {
                             if integrator.record_weights(v, &mut weights) {
                                 let cached = if n > 0 {
-                                    split.radiance - (extras[0] + extras[1]) * 0.5
+                                    cached.radiance - (extras[0] + extras[1]) * 0.5
                                 } else {
-                                    split.radiance
+                                    cached.radiance
                                 };
                                 shares.extend(
                                     weights.iter().map(|&(i, w)| (i, replicate, cached * w)),
@@ -282,7 +283,7 @@ pub fn choose_vertex_samples(
                             }
                         }
                     }
-                    split
+                    cached
                 };
                 let radiance =
                     trace_camera(scene, integrator.params, ray, &mut sampler, &mut c, hook);
@@ -293,7 +294,7 @@ pub fn choose_vertex_samples(
                 pixel.sums[replicate] += radiance;
                 pixel.samples += 1;
                 let Some(m) = material else {
-                    pixel.unsplit_rays += rays;
+                    pixel.one_estimate_rays += rays;
                     continue;
                 };
                 let k = match pixel.terms.iter().position(|t| t.material == m) {
@@ -320,7 +321,7 @@ pub fn choose_vertex_samples(
         })
         .collect();
 
-    // Per-material sums of V_B and the rays (index m; the unsplit samples'
+    // Per-material sums of V_B and the rays (index m; the one-estimate samples'
     // rays in the last slot) and the replicates' variance, per sample.
     let n_materials = scene.materials.len();
     #[derive(Clone, Copy, Default)]
@@ -353,7 +354,7 @@ pub fn choose_vertex_samples(
         v_records += 2.0 * n * n * record;
         count += pixel.samples;
         sums[n_materials].samples += pixel.samples;
-        sums[n_materials].c_0 += pixel.unsplit_rays as f64;
+        sums[n_materials].c_0 += pixel.one_estimate_rays as f64;
         for t in &pixel.terms {
             let sum = &mut sums[t.material as usize];
             // V_B,m of the n-sample mean, n E[D_m²] / 2 with D_m the mean
@@ -531,7 +532,7 @@ mod tests {
     /// 1..=K_max for two and three free materials (independent truth: the
     /// objective evaluated at all 16² / 16³ points), on random model
     /// parameters spanning the measured range (V_B / V ∈ [0.01, 10], c_B /
-    /// T ∈ [0.001, 0.1]; README). Rounding each coordinate of the real
+    /// T ∈ [0.001, 0.1]; docs/results.md §5.2). Rounding each coordinate of the real
     /// fixed point need not be the integer optimum, so the chosen point may
     /// cost more, by at most 1 % (the objective is flat near its optimum:
     /// one step in k changes it by ~(Δk/k)² / 2).
