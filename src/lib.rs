@@ -2,7 +2,8 @@
 //!
 //! The reference path tracer (this crate's `integrators::path`) is validated
 //! against Mitsuba 3; the radiance cache (HSH records, Křivánek et al. 2005) is
-//! validated against the path tracer. See `../README.md` and ARCHITECTURE.md.
+//! validated against the path tracer. How the radiance cache works:
+//! `docs/radiance-cache.md`; how to use radcache: the repository's `README.md`.
 
 pub mod accel;
 pub mod brdf;
