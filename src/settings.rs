@@ -49,9 +49,9 @@ pub const DEFAULT_CACHE_MAX_ANGLE_DEGREES: f32 = 10.0;
 /// α_max of the radiance cache: its records are rotated into the query frame
 /// (z-rotation + tilt table to 45°), so they tolerate more normal deviation
 /// than irradiance records; the limit left is the hemisphere wedge the
-/// record never saw. Measured (error × time vs 10°; `cache::radiance`
-/// module doc): roughness_spheres −10 %, metal_rough_spheres −28 %, flat
-/// scenes unchanged; saturates by 25° (35° gives the same).
+/// record never saw. 25° instead of 10° keeps the error and saves time on
+/// the curved scenes, leaves flat scenes unchanged, and 35° is no better
+/// (`docs/decisions.md`, "Interpolation and records").
 pub const DEFAULT_RADIANCE_MAX_ANGLE_DEGREES: f32 = 25.0;
 /// Overture pixel spacings, coarse to fine; the last one is followed by the
 /// read-only final pass.
@@ -70,16 +70,17 @@ pub const DEFAULT_RADIANCE_GATHER_PHI: u32 = DEFAULT_CACHE_GATHER_PHI;
 /// entries keep their own). The relative L2 error of f·cos weighs a weak
 /// dielectric coat's narrow peak far above the few per cent of the light it
 /// reflects: a glTF dielectric floor of roughness 0.55 is 8.7 % off at 10 bands,
-/// and caching it at 8 cut the glossier Cornell variant's error × time by 36 %
-/// (three seeds); the validate scenes are unchanged or up to 3 % better (README,
-/// "Radiance cache", also for a metal floor near the threshold).
+/// and caching it at 8 lowers the glossier Cornell variant's error × time
+/// without a loss on the validate scenes (figures, and a metal floor near the
+/// threshold: `docs/decisions.md`, "Band tolerance").
 pub const DEFAULT_RADIANCE_TOLERANCE: f64 = 0.10;
 
 /// Radiance cache: light samples and BRDF continuations per camera-path
 /// vertex whose BRDF the cache does not serve (integrators/radiance_cache/mod.rs,
-/// "Vertex samples"). Measured on the five validate scenes (README): k = 2
-/// has the lowest error × time or within 15 % of it on each; k = 4 wins on
-/// the two sphere scenes and loses 20–90 % on the others.
+/// "Vertex samples"). Of k = 1, 2 and 4, k = 2 has the lowest error × time
+/// on three of the five validate scenes and stays close to k = 4 on the two
+/// sphere scenes, where k = 4 wins (`docs/decisions.md`, "Trajectory
+/// splitting").
 pub const DEFAULT_RADIANCE_VERTEX_SAMPLES: u32 = 2;
 /// Largest per-material k the vertex-sample pilot may choose
 /// (`integrators::radiance_cache::vertex_sample_pilot`): beyond it the 1/k variance term is small next to
@@ -122,18 +123,18 @@ impl std::str::FromStr for VertexSamples {
         }
     }
 }
-/// Emission rays per pixel sample at emitter-edge pixels (README, "Emitter
-/// edges": measured error × time on the default scene).
+/// Emission rays per pixel sample at emitter-edge pixels (`render.rs`,
+/// "Emitter edges"); chosen on the default scene, where 16 lowers the error
+/// no further (`docs/decisions.md`, "Light sampling and direct light").
 pub const DEFAULT_EMITTER_SAMPLES: u32 = 8;
 /// Upper bound of `--emitter-samples`.
 pub const MAX_EMITTER_SAMPLES: u32 = 256;
 /// BRDF samples the overture follows from a non-cached camera hit to place
-/// depth-2 records on the surfaces it reflects. Measured (error × time at the
-/// other defaults, README): 1 beats 2, 4 and 8 by 3–19 % on the default
-/// scene, glossy_floor, roughness_spheres and the bevy Cornell box (the last
-/// overture pass probes every pixel, so one probe each covers what the final
-/// pass reflects; misses are path traced); 0 (no depth-2 records) loses
-/// 30–90 %.
+/// depth-2 records on the surfaces it reflects. 1 has the lowest error × time
+/// of 0, 1, 2, 4 and 8 on the scenes measured (the last overture pass probes
+/// every pixel, so one probe each covers what the final pass reflects; misses
+/// are path traced), and 0 (no depth-2 records) loses most
+/// (`docs/decisions.md`, "Interpolation and records").
 pub const DEFAULT_RADIANCE_PROBES: u32 = 1;
 
 /// How the radiance cache brings a record's coefficients into a query frame

@@ -18,9 +18,9 @@
 //! neighbour-clamped at merge. The floor is on the *support* R/κ: a record
 //! covers at least R_min of the image at any quality κ and band count, so
 //! raising κ or the band count never leaves gaps between the overture's
-//! pixel-centre sites that the jittered final samples would miss (measured
-//! on the default scene at 64²: with the floor on R instead, the final hit
-//! rate fell from 0.98 to 0.72 at κ = 4). The glossiness factor is
+//! pixel-centre sites that the jittered final samples would miss (with the
+//! floor on R instead, the final pass's hit rate fell steeply at large κ:
+//! `docs/decisions.md`, "Interpolation and records"). The glossiness factor is
 //! `s(n) = sqrt(n / 2)` ([`glossy_radius_scale`]): a glossy lobe resolves
 //! angular detail ~π/n of the incident field, which changes faster under
 //! translation than the cos-weighted integral a 2-band (diffuse) record
@@ -29,11 +29,12 @@
 //! `glossy_radius_scale_keeps_boundary_error`) measures the first-order
 //! extrapolation error of records shaded by lobes of 2, 4 and 6 bands on an
 //! occluder scene; it grows like d² for all of them, but the glossy lobes'
-//! relative error at a given d is *lower* than the Lambertian one (fitted
-//! s ≈ 0.8), so √(n/2) over-tightens there. On `roughness_spheres` s = 1
-//! changes the record count by 1 % and relMSE by 0.03 % (radii are mostly
-//! set by the pixel-footprint clamps), so the shipped scale stays until a
-//! scene shows otherwise. Only the distance term tightens: rotation is exact.
+//! relative error at a given d is *lower* than the Lambertian one (the
+//! fitted scale is below 1: `docs/results.md` §7), so √(n/2) over-tightens
+//! there. On `roughness_spheres` s = 1 barely changes the records or the
+//! error (radii are mostly set by the pixel-footprint clamps;
+//! `docs/results.md` §2.3), so the shipped scale stays until a scene shows
+//! otherwise. Only the distance term tightens: rotation is exact.
 //!
 //! # Lookup (interpolation)
 //! A record k serves a query (p, frame, bands B, depth d) if it was gathered
@@ -47,11 +48,9 @@
 //! (`RadianceSettings::max_angle_degrees`, 25°, vs the irradiance cache's
 //! 10°): rotation carries the incident field into the query frame, so what
 //! limits the tilt is only the wedge below the record's horizon (taken as
-//! zero). On curved scenes 10° → 25° keeps the error and drops records
-//! (`radcache render … --integrator radiance-cache --stats-json`, relMSE vs
-//! the README references): roughness_spheres 3.333 → 3.352e-4 at 7.02 →
-//! 6.27 s, metal_rough_spheres 1.579 → 1.616e-3 at 14.3 → 10.1 s; scenes of
-//! flat surfaces are unchanged; 35° is no better than 25°.
+//! zero). On curved scenes 10° → 25° keeps the error and drops records and
+//! time; scenes of flat surfaces are unchanged; 35° is no better than 25°
+//! (`docs/decisions.md`, "Interpolation and records").
 //!
 //! # Rotation modes (`--rotation`)
 //! - `exact` (default): z-rotations and the tabulated tilt T(β), which takes
@@ -61,12 +60,13 @@
 //!   n² blocks per record, 15 n² floats in all), θ the minimal rotation
 //!   between the normals, then the exact z-rotation
 //!   ([`rotate_into_first_order`]). Its residual is second order in the
-//!   tilt (tested): at 8° on the occluder test scene it removes ~70 % of the
-//!   change a tilt makes, where the exact rotation matches a re-gathered
-//!   record to 0.2 %. On flat surfaces both are the same z-rotation.
-//!   Measured at equal settings (README): same error, slightly cheaper
-//!   lookups; exact stays the default (its per-lookup error is far lower and
-//!   it needs no extra storage).
+//!   tilt (tested): on the occluder test scene it removes much less of the
+//!   change a tilt makes than the exact rotation, which matches a re-gathered
+//!   record closely (`docs/results.md` §7). On flat surfaces both are the
+//!   same z-rotation. In renders at equal settings: same error, slightly
+//!   cheaper lookups (`docs/decisions.md`, "Interpolation and records");
+//!   exact stays the default (its per-lookup error is far lower and it needs
+//!   no extra storage).
 //!
 //! # Index
 //! One sphere index per record depth: a query visits only records that can
