@@ -241,9 +241,9 @@ pub struct RenderOptions {
     /// Radiance cache: estimates (light sample + BRDF continuation) per camera-path
     /// vertex the cache does not serve (path-traced materials, specular remainders):
     /// K (1..=64) for every material, or `auto`: k per material from a splitting
-    /// pilot that maximises the pixel variance's efficiency (README: wins where
-    /// pixel variance dominates the error, loses where the noise of the records its
-    /// continuations read does).
+    /// pilot that maximises the pixel variance's efficiency (it wins where pixel
+    /// variance dominates the error, loses where the noise of the records its
+    /// continuations read does; see docs/results.md §5.2).
     #[arg(long, value_name = "K|auto", default_value = "2")]
     pub vertex_samples: settings::VertexSamples,
     /// Camera rays per pixel sample that estimate the directly seen emission at

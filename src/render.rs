@@ -24,7 +24,7 @@
 //! The environment is not treated so: its silhouettes (every object's
 //! outline against the sky) cover many pixels at a contrast that is rarely
 //! high, so the extra rays cost more than they remove (`metal_rough_spheres`,
-//! a grey sky: 2 s more for a 1 % lower error, README).
+//! a grey sky: `docs/decisions.md`, "Light sampling and direct light").
 
 use std::io::IsTerminal;
 use std::time::Instant;

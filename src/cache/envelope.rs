@@ -47,10 +47,10 @@ const PHI_O: [f32; 4] = [0.0, 0.25 * PI, 0.5 * PI, 0.75 * PI];
 /// The split is used when the envelope's albedo `π c(0)` is at least this
 /// fraction of the BRDF's directional albedo at normal incidence (max over
 /// channels): below it the records serve little of the reflected light.
-/// Not tuned: the split materials of the shipped scenes hold 18–90 %, so
-/// any threshold in [0.1, 0.18] gives the same images; 0.02 also splits five
-/// materials holding 2–10 % and changes error × time by −1 % to +6 %
-/// (README).
+/// Not tuned: every split material of the shipped scenes holds well above
+/// it, so somewhat larger thresholds give the same images, and 0.02 splits
+/// more materials without a gain (`docs/decisions.md`, "Materials and
+/// splits").
 pub const MIN_ALBEDO_FRACTION: f32 = 0.1;
 
 /// The tabulated lower envelope c(θo) (see the module doc).

@@ -24,8 +24,9 @@ use crate::integrators::render_with;
 use crate::math::sampling::sample_cosine_hemisphere;
 use crate::math::Sampler;
 
-/// The repository's default scene (README quick start): `scenes/cbox_glossy/cbox.gltf`
-/// under the current folder, else under the crate's.
+/// The repository's default scene (`docs/results.md`, "Scenes and
+/// references"): `scenes/cbox_glossy/cbox.gltf` under the current folder,
+/// else under the crate's.
 fn default_scene_path() -> PathBuf {
     let local = PathBuf::from("scenes/cbox_glossy/cbox.gltf");
     if local.exists() {

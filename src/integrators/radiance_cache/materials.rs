@@ -123,8 +123,9 @@ fn base_textured_shading(
     let mean = m.base_color.truncate() * textures[texture.texture as usize].mean().truncate();
     // With a Lambertian part (a dielectric) the split already caches the
     // texel's diffuse light and k continuations sample the rest; measured
-    // as good or better than two tables (README, known issues), so only
-    // materials the split cannot serve (metals) take the tables.
+    // as good or better than two tables (`docs/decisions.md`, "Materials and
+    // splits"), so only materials the split cannot serve (metals) take the
+    // tables.
     let mean_brdf = with_base(mean);
     if has_lambertian_part(&mean_brdf) {
         return None;
