@@ -56,9 +56,8 @@
 //! are reduced in pixel order, each from its own sampler streams.
 //!
 //! # Measured (`radcache render … --integrator radiance-cache --pilot on|off`)
-//! See the README's known issues: the rough-metal room and the bevy box
-//! gain, the shipped glossy scenes keep their choice and pay the pilot's
-//! gathers (0.3–0.6 s).
+//! The rough-metal room and the bevy box gain, the shipped glossy scenes
+//! keep their choice and pay the pilot's gathers (`docs/results.md` §4).
 
 use glam::Vec2;
 use rayon::prelude::*;
@@ -96,15 +95,15 @@ pub const MIN_PILOT_SITES: usize = 8;
 /// path-traced one ([`PilotEstimate::margin_error`]): a one-sided test at
 /// ≈ 98 % under the normal approximation of a sum of ≥ [`MIN_PILOT_SITES`]
 /// site terms. Without it the smallest of ten noisy sums decides: the default
-/// scene cached its gold sphere at 10 bands for one seed in four (site sum
-/// 1.1e-4 against 0.8–1.6e-3 at the other seeds) and erred 7× more.
+/// scene cached its gold sphere at 10 bands at one seed, on a site sum far
+/// below the other seeds', and erred several times more (`docs/results.md`
+/// §4.2).
 pub const PILOT_CONFIDENCE_Z: f64 = 2.0;
 /// Independent record gathers per pilot site: each estimate is the mean of
-/// its two-gather form over their pairs. 3 and 4 (+0.1 s on the rough-metal
-/// room) changed the decisions without a gain that cleared the seeds'
-/// spread (rough-metal room relMSE over seeds 0–3, mean 7.5 / 7.0 / 7.6e-4
-/// at 2 / 3 / 4; bevy 2.3 / 2.1 / 2.1e-3), and at 3 the 128² metal-room
-/// test caches its red wall instead of its back wall and gains 8 %, not 22 %.
+/// its two-gather form over their pairs. 3 and 4 cost more and changed the
+/// decisions without a gain that cleared the seeds' spread, and at 3 the
+/// 128² metal-room test caches its red wall instead of its back wall and
+/// gains less (`docs/decisions.md`, "Band pilot").
 pub const PILOT_GATHERS: usize = 2;
 
 /// What the pilot measured for one material (sums over its sites).

@@ -33,7 +33,8 @@
 //! (`math::sampler`), which shrinks the variance of a pixel's mean far
 //! below 1/n of a sample's for the pixel jitter and the first light
 //! sample, and less for a deep continuation; per-sample spreads measured
-//! that way put the rest at 4× what roughness_spheres' 64-spp image shows.
+//! that way overstate the rest several times over on roughness_spheres
+//! (`docs/decisions.md`, "Trajectory splitting").
 //! Every estimate, the pilot's and the final pass's, draws from its own
 //! forked stream (`Sampler::fork`), so each is stratified across the
 //! pixel's samples alike and the k of them are independent. So both terms
