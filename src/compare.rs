@@ -29,9 +29,8 @@
 //! exposures reveal. On the golden pairs LDR-FLIP is 0.3–0.6 × HDR-FLIP (Cycles vs
 //! Mitsuba 0.0162 vs 0.0333; reference + 0.01: 0.142 vs 0.503). nv-flip agrees with
 //! flip-evaluator's LDR-FLIP on the same 8-bit images to 3e-6. The JSON key `flip`
-//! carries the LDR value too. Cost: one FLIP evaluation is single-threaded C++,
-//! about 50 ms for 256 × 256 pixels (0.8 µs per pixel) on this project's 2-core
-//! machine; [`compare`] and [`heatmap`] each run one.
+//! carries the LDR value too. Cost: one FLIP evaluation is single-threaded C++
+//! (its time: `docs/results.md` §3.4); [`compare`] and [`heatmap`] each run one.
 
 use std::fmt;
 

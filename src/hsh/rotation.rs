@@ -34,9 +34,9 @@
 //! there: the odd-m basis functions vanish like (cos θ)^{m/2} at the horizon,
 //! so T(β) carries terms in β^{k/2} (e.g. β^{3/2}) whose second derivative
 //! blows up at β = 0 (measured: the interpolation error of uniform 1° steps
-//! grows roughly like β^{−1/2} towards 0, to 1.8 % at 0.5° for n = 6 against
-//! 0.16 % at 44.5°); with this grid it is ≤ 0.13 % everywhere for n = 6 and
-//! ≤ 0.41 % for n = 10 (spectral norm; see [`accuracy`](super::accuracy)). The operator of n < 10 bands is
+//! grows roughly like β^{−1/2} towards 0); with this grid it is a fraction
+//! of a per cent everywhere for n ≤ 10 (spectral norm; figures in
+//! `docs/results.md` §7, from [`accuracy`](super::accuracy)). The operator of n < 10 bands is
 //! the leading block of the 10-band one (the entries T_ij do not depend on
 //! the truncation). Ry preserves the reflection y → −y, under which the m ≥ 0
 //! ("cos") functions are even and the m < 0 ("sin") functions odd, so T(β)
@@ -680,8 +680,8 @@ impl Rotation {
 /// `x[indices] ← ((1−t) A + t B) x[indices]` for each channel, A and B the
 /// leading k × k blocks (column-major, column stride `stride`) of two table
 /// nodes. Column by column (`y += (A + t(B − A))_{·q} x_q`): the inner loop
-/// updates independent outputs instead of carrying one long sum (a 1.5×
-/// speed-up over row-by-row dot products, measured).
+/// updates independent outputs instead of carrying one long sum (faster
+/// than row-by-row dot products: `docs/results.md` §3.2).
 #[inline]
 fn tilt_block<const C: usize, const N2: usize>(
     a: &[f32],
