@@ -12,7 +12,7 @@ use glam::Vec3;
 use radcache::color::Rgb;
 use radcache::image_io::Image;
 use radcache::integrators::render_with;
-use radcache::scene::description::{Material, PunctualLight};
+use radcache::scene::description::PunctualLight;
 use radcache::scene::lights::environment::EnvironmentMap;
 use radcache::scene::lights::Environment;
 use radcache::scene::Scene;

@@ -169,6 +169,7 @@ mod tests {
         // floor 0.015, ceiling 0.2).
         let v = r.radius((0.2, 1.0), |_| 0, 0, 0.01);
         assert_eq!((v.radius, v.geometric, v.gradient_scale), (0.1, 0.1, None));
+        assert_eq!(r.mean_extrapolation(0.1, 0, 0.01), 0.05);
         // The gradient bound shrinks it, then the floor raises it and scales
         // the gradients by 0.005 / 0.015.
         let v = r.radius(
@@ -180,14 +181,16 @@ mod tests {
             0,
             0.01,
         );
-        assert_eq!(v.radius, 0.015);
+        assert!((v.radius - 0.015).abs() < 1e-6, "{}", v.radius);
         assert!((v.gradient_scale.unwrap() - 1.0 / 3.0).abs() < 1e-6);
         assert_eq!(v.gradient_limited, 1);
         // 8 bands: the glossy scale √4 = 2 halves R and the ceiling.
+        // (Products of f32 footprints round: compare to 1e-6.)
         let v = r.radius((0.6, 1.0), |_| 0, 8, 0.01);
-        assert_eq!(v.radius, 0.1);
+        assert!((v.radius - 0.1).abs() < 1e-6, "{}", v.radius);
         // The ceiling never undercuts the floor (κ = 20: floor 0.3 > 0.2).
         let high = RadiusRule { quality: 20.0, ..r };
-        assert_eq!(high.radius((10.0, 1.0), |_| 0, 0, 0.01).radius, 0.3);
+        let v = high.radius((10.0, 1.0), |_| 0, 0, 0.01);
+        assert!((v.radius - 0.3).abs() < 1e-6, "{}", v.radius);
     }
 }
