@@ -93,6 +93,14 @@ impl BlinnPhong {
         self.exponent
     }
 
+    /// The Lambertian part of f_r for `wo` above the surface ([`AnyBrdf::lambertian_part`](super::AnyBrdf::lambertian_part)):
+    /// f = kd/π + a specular lobe, so kd/π is exactly Lambertian, and all of
+    /// f_r when ks = 0; `None` when kd = 0.
+    #[inline]
+    pub fn lambertian_part(&self, _wo: Vec3) -> Option<(Rgb, bool)> {
+        (self.kd().max_element() > 0.0).then_some((self.kd() * INV_PI, self.ks() == Rgb::ZERO))
+    }
+
     /// f_r without the cosine (0 unless wo.z > 0 and wi.z > 0).
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {

@@ -46,6 +46,13 @@ impl GgxConductor {
         GgxDistribution::new(self.alpha)
     }
 
+    /// The Lambertian part of f_r ([`AnyBrdf::lambertian_part`](super::AnyBrdf::lambertian_part)): none, a conductor has no
+    /// diffuse term.
+    #[inline]
+    pub fn lambertian_part(&self, _wo: Vec3) -> Option<(Rgb, bool)> {
+        None
+    }
+
     /// f_r without the cosine (0 unless wo.z > 0 and wi.z > 0).
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {

@@ -170,6 +170,14 @@ impl CookTorrance {
         }
     }
 
+    /// The Lambertian part of f_r for `wo` above the surface ([`AnyBrdf::lambertian_part`](super::AnyBrdf::lambertian_part)):
+    /// kd/π (f = kd/π + the microfacet lobe), never all of f_r; `None` when
+    /// kd = 0.
+    #[inline]
+    pub fn lambertian_part(&self, _wo: Vec3) -> Option<(Rgb, bool)> {
+        (self.kd().max_element() > 0.0).then_some((self.kd() * INV_PI, false))
+    }
+
     /// f_r without the cosine (0 unless wo.z > 0 and wi.z > 0).
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {

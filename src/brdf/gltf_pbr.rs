@@ -49,6 +49,18 @@
 //! leaves of it, (1 − m)·s·(F_d(|v·h|_min) − F_d(cos(θo/2)))·baseColor, so
 //! most continuations sample the specular lobe that the split leaves.
 //!
+//! **Lambertian part** ([`lambertian_part`](GltfPbr::lambertian_part), what
+//! the irradiance and radiance caches shade from cached irradiance). The
+//! dielectric's "diffuse" lobe (1 − m)(1 − s·max F_d(|v·h|))·baseColor/π
+//! depends on the half vector, so it is not albedo × irradiance. It splits
+//! exactly: for outgoing wo, `f_r(wo, wi) = k(wo)·baseColor/π + f_rem(wo, wi)`
+//! with the constant `k(wo) = (1 − m)(1 − s·max F_d(cos(π/4 + θo/2)))`.
+//! Because |v·h| ≥ cos(π/4 + θo/2) for every wi in the upper hemisphere and
+//! F_d grows as |v·h| falls, f_rem ≥ 0 everywhere. With specular 0 and
+//! metallic 0, k = 1 and f_rem = 0: the part is all of f_r. For the bevy
+//! Cornell box (roughness 0.5, specular 1, f0 = 0.04) k = 0.958 at normal
+//! view and 0.75 at θo = 60°.
+//!
 //! **Caveats.** Single scattering: rough metals lose energy (white albedo
 //! 0.31 at α = 1, θo = 0). The Appendix B dielectric is not energy conserving
 //! at grazing θo: the diffuse term is weighted by 1 − F(|v·h|), with |v·h|
@@ -157,7 +169,7 @@ impl GltfPbr {
     }
 
     /// The factor k(θo) of the Lambertian part k·baseColor/π that is a lower
-    /// bound of f_r for every wi (`cache::lambertian_part`): the diffuse
+    /// bound of f_r for every wi ([`lambertian_part`](Self::lambertian_part)): the diffuse
     /// weight (1 − m)(1 − s·F_d(|v·h|)) at the smallest |v·h| over the upper
     /// hemisphere, cos(π/4 + θo/2) (F_d grows as |v·h| falls); 1 without a
     /// specular lobe.
@@ -332,6 +344,20 @@ impl GltfPbr {
     #[inline]
     fn is_lambertian(&self) -> bool {
         self.metallic == 0.0 && self.specular_factor == 0.0
+    }
+
+    /// The Lambertian part k(θo)·baseColor/π of f_r for `wo` above the
+    /// surface ([`AnyBrdf::lambertian_part`](super::AnyBrdf::lambertian_part); module doc, "Lambertian part"): `None` for a pure
+    /// metal (m = 1), a black base or k = 0; all of f_r when m = 0 and s = 0.
+    #[inline]
+    pub fn lambertian_part(&self, wo: Vec3) -> Option<(Rgb, bool)> {
+        let (m, s) = (self.metallic(), self.specular_factor());
+        if m >= 1.0 || self.base_color.max_element() <= 0.0 {
+            return None;
+        }
+        let exact = m == 0.0 && s == 0.0;
+        let k = self.lambertian_factor(wo.z);
+        (k > 0.0).then_some((self.base_color * (k * INV_PI), exact))
     }
 
     /// f_r without the cosine (0 unless wo.z > 0 and wi.z > 0).

@@ -213,6 +213,17 @@ impl Lafortune {
         (axes, weights, diffuse)
     }
 
+    /// The Lambertian part of f_r for `wo` above the surface ([`AnyBrdf::lambertian_part`](super::AnyBrdf::lambertian_part)):
+    /// kd/π (f = kd/π + the cosine lobes), all of f_r when every lobe has
+    /// ρ = 0; `None` when kd = 0.
+    #[inline]
+    pub fn lambertian_part(&self, _wo: Vec3) -> Option<(Rgb, bool)> {
+        (self.kd().max_element() > 0.0).then_some((
+            self.kd() * INV_PI,
+            self.lobes().iter().all(|l| l.rho() == Rgb::ZERO),
+        ))
+    }
+
     /// f_r without the cosine (0 unless wo.z > 0 and wi.z > 0).
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {

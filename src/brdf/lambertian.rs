@@ -34,6 +34,13 @@ impl Lambertian {
         Lambertian { albedo }
     }
 
+    /// The Lambertian part of f_r for `wo` above the surface ([`AnyBrdf::lambertian_part`](super::AnyBrdf::lambertian_part)):
+    /// albedo/π, all of f_r.
+    #[inline]
+    pub fn lambertian_part(&self, _wo: Vec3) -> Option<(Rgb, bool)> {
+        Some((self.albedo * INV_PI, true))
+    }
+
     /// f_r(wo, wi) = albedo/π for wo, wi above the surface, else 0 (no cosine).
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {

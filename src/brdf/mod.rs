@@ -47,8 +47,8 @@
 //! | [`AnyBrdf::Merl`] | measured, MERL `.binary` (Matusik et al. 2003) | `measured/merl.rs` |
 //! | [`AnyBrdf::Sgd`], [`AnyBrdf::Abc`] | fits of the MERL materials (Bagher et al. 2012; Löw et al. 2012) | `measured/fits.rs` |
 //!
-//! A new variant also needs an arm in the exhaustive `match` of
-//! `cache::lambertian_part` (outside this module). The measured tables are
+//! Each model declares its own Lambertian part (`lambertian_part`: the
+//! constant k(wo)·ρ/π part of f_r that a cache may shade). The measured tables are
 //! held by `&'static` reference so that [`AnyBrdf`] stays `Copy` and
 //! monomorphic: whoever loads a file leaks it once (`RglBrdf::leak`,
 //! `MerlBrdf::leak`) for the life of the process. The SGD/ABC fits are small
@@ -211,6 +211,19 @@ impl AnyBrdf {
             AnyBrdf::Lafortune(b) => b.is_isotropic(),
             _ => true,
         }
+    }
+
+    /// The Lambertian part k(wo)·ρ/π of f_r for outgoing `wo` — a constant
+    /// in wi that is nowhere larger than f_r, which the irradiance and
+    /// radiance caches may shade from cached irradiance — and whether it is
+    /// all of f_r; `None` when the model has none, or wo is at or below the
+    /// surface (f_r = 0 there). Each model declares its own (its file).
+    #[inline]
+    pub fn lambertian_part(&self, wo: Vec3) -> Option<(Rgb, bool)> {
+        if wo.z <= 0.0 {
+            return None;
+        }
+        dispatch!(self, b => b.lambertian_part(wo))
     }
 
     /// BRDF value f_r(wo, wi) **without** the cosine, per channel.

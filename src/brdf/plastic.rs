@@ -186,6 +186,14 @@ impl GgxPlastic {
         }
     }
 
+    /// The Lambertian part of f_r ([`AnyBrdf::lambertian_part`](super::AnyBrdf::lambertian_part)): none. The base's diffuse term
+    /// is weighted by the coat's transmission, a function of θi that
+    /// vanishes at the horizon, so no constant part can be split off.
+    #[inline]
+    pub fn lambertian_part(&self, _wo: Vec3) -> Option<(Rgb, bool)> {
+        None
+    }
+
     /// f_r without the cosine (0 unless wo.z > 0 and wi.z > 0).
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {

@@ -31,21 +31,17 @@
 //! the camera. Deeper vertices, and vertices without a Lambertian part, are
 //! path traced.
 //!
-//! The scenes' BRDF is the glTF dielectric, whose "diffuse" lobe
-//! (1 − m)(1 − s·max F_d(|v·h|))·ρ/π depends on the half vector, so it is not
-//! albedo × irradiance. We split f_r exactly: for outgoing wo,
-//! `f_r(wo, wi) = k(wo)·ρ/π + f_rem(wo, wi)` with the constant
-//! `k(wo) = (1 − m)(1 − s·max F_d(cos(π/4 + θo/2)))`. Because |v·h| ≥
-//! cos(π/4 + θo/2) for every wi in the upper hemisphere and F_d grows as |v·h|
-//! falls, f_rem ≥ 0 everywhere. The integrator shades
+//! At that vertex f_r splits exactly into the Lambertian part each model
+//! declares and a non-negative rest, `f_r(wo, wi) = k(wo)·ρ/π + f_rem(wo, wi)`
+//! ([`AnyBrdf::lambertian_part`](crate::brdf::AnyBrdf::lambertian_part); the
+//! glTF dielectric's split is derived in `brdf/gltf_pbr.rs`, "Lambertian part").
+//! The integrator shades
 //! `L_o = Le + NEE(f_r) + k ρ/π · E_cached + ∫ f_rem L_indirect cos`, the last
 //! term by continuing the BRDF-sampled path with throughput f_rem cos/pdf (the
 //! same ray also finds emitters for MIS with the full f_r). The only
-//! approximation left is the cache's interpolation of E; with specular 0 and
-//! metallic 0 (the walls of the default scene) k = 1 and f_rem = 0, and nothing
-//! but the direct-light MIS ray is traced. For the bevy Cornell box
-//! (roughness 0.5, specular 1, f0 = 0.04) k = 0.958 at normal view and 0.75 at
-//! θo = 60°: most of the indirect light is cached.
+//! approximation left is the cache's interpolation of E; where the part is all
+//! of f_r (the glTF walls of the default scene: specular 0, metallic 0, k = 1)
+//! f_rem = 0, and nothing but the direct-light MIS ray is traced.
 //!
 //! # Cost per phase, data sizes
 //! See the closing benchmark in the repository's notes; the stats JSON of a
@@ -82,65 +78,11 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use glam::Vec3;
 
-use crate::brdf::AnyBrdf;
 use crate::color::Rgb;
-use crate::math::INV_PI;
 
 pub use index::SphereIndex;
 pub use record::IrradianceRecord;
 pub use weights::Metric;
-
-/// The Lambertian part k(wo)·ρ/π of `brdf` that the cache may shade (see the
-/// module doc), and whether it is all of f_r; `None` when there is none.
-#[inline]
-pub fn lambertian_part(brdf: &AnyBrdf, wo: Vec3) -> Option<(Rgb, bool)> {
-    if wo.z <= 0.0 {
-        return None;
-    }
-    match brdf {
-        AnyBrdf::Lambertian(l) => Some((l.albedo * INV_PI, true)),
-        AnyBrdf::Conductor(_) => None,
-        // f = kd/π + a specular lobe: the kd/π part is exactly Lambertian.
-        AnyBrdf::ModifiedPhong(b) => {
-            (b.kd().max_element() > 0.0).then_some((b.kd() * INV_PI, b.ks() == Rgb::ZERO))
-        }
-        AnyBrdf::BlinnPhong(b) => {
-            (b.kd().max_element() > 0.0).then_some((b.kd() * INV_PI, b.ks() == Rgb::ZERO))
-        }
-        AnyBrdf::Ward(b) => {
-            (b.kd().max_element() > 0.0).then_some((b.kd() * INV_PI, b.ks() == Rgb::ZERO))
-        }
-        AnyBrdf::CookTorrance(b) => {
-            (b.kd().max_element() > 0.0).then_some((b.kd() * INV_PI, false))
-        }
-        AnyBrdf::Lafortune(b) => (b.kd().max_element() > 0.0).then_some((
-            b.kd() * INV_PI,
-            b.lobes().iter().all(|l| l.rho() == Rgb::ZERO),
-        )),
-        // Diffuse terms weighted by a function of θi that vanishes at the
-        // horizon (no constant part), measured data, and SGD (whose specular
-        // term can be negative): nothing to split off.
-        AnyBrdf::GgxPlastic(_)
-        | AnyBrdf::AshikhminShirley(_)
-        | AnyBrdf::Rgl(_)
-        | AnyBrdf::Merl(_)
-        | AnyBrdf::Sgd(_) => None,
-        // ABC: kD/π plus a non-negative specular term (Löw et al. 2012).
-        AnyBrdf::Abc(b) => {
-            let kd = Rgb::from_array(b.kd.map(|k| k as f32)).max(Rgb::ZERO);
-            (kd.max_element() > 0.0).then_some((kd * INV_PI, false))
-        }
-        AnyBrdf::GltfPbr(b) => {
-            let (m, s) = (b.metallic(), b.specular_factor());
-            if m >= 1.0 || b.base_color.max_element() <= 0.0 {
-                return None;
-            }
-            let exact = m == 0.0 && s == 0.0;
-            let k = b.lambertian_factor(wo.z);
-            (k > 0.0).then_some((b.base_color * (k * INV_PI), exact))
-        }
-    }
-}
 
 /// Lookup counters (atomic: the final pass counts from every thread; sums
 /// commute, so the totals do not depend on the thread count).

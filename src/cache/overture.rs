@@ -37,7 +37,7 @@ use crate::settings::{RenderSettings, TILE_SIZE};
 use crate::stats::Counters;
 
 use super::gather::{gather, GatherQuery, GatherScratch};
-use super::{lambertian_part, IrradianceCache, IrradianceRecord, Metric, MIN_WEIGHT};
+use super::{IrradianceCache, IrradianceRecord, Metric, MIN_WEIGHT};
 use crate::integrators::path::{shading_frame, PathParams};
 
 /// What filling cost, per pass.
@@ -325,7 +325,7 @@ fn visit_pixel(
     let (frame, ng) = shading_frame(&hit, material.double_sided);
     let wo = frame.to_local(-ray.dir);
     let brdf = material.brdf_at(&scene.textures, hit.uv);
-    if lambertian_part(&brdf, wo).is_none() {
+    if brdf.lambertian_part(wo).is_none() {
         return;
     }
 

@@ -301,7 +301,7 @@ fn measure_site(
     let lambertian = match (split.mode, &split.envelope) {
         (ShadingMode::LambertianSplit, Some(e)) => e.at(wo),
         (ShadingMode::LambertianSplit, None) => {
-            super::lambertian_part(brdf, wo).map_or(Rgb::ZERO, |(l, _)| l)
+            brdf.lambertian_part(wo).map_or(Rgb::ZERO, |(l, _)| l)
         }
         _ => Rgb::ZERO,
     };

@@ -117,7 +117,7 @@ pub enum ShadingMode {
     /// All of f_r from the cache through its HSH table (Σ λ_i f_i(wo)).
     Table,
     /// Too sharp for the table but with a Lambertian part k(wo)·ρ/π
-    /// ([`super::lambertian_part`]) or, for BRDFs without an analytic one,
+    /// ([`AnyBrdf::lambertian_part`](crate::brdf::AnyBrdf::lambertian_part)) or, for BRDFs without an analytic one,
     /// a tabulated lower envelope c(θo) ([`super::envelope`]): that part from
     /// a 2-band record's irradiance, the remainder path traced (as the
     /// irradiance cache does).

@@ -17,7 +17,7 @@ use std::time::Instant;
 
 use super::path::{trace_camera, PathParams, Split, Vertex};
 use crate::cache::overture::{fill, FillReport};
-use crate::cache::{lambertian_part, IrradianceCache, LookupCounters, Metric};
+use crate::cache::{IrradianceCache, LookupCounters, Metric};
 use crate::camera::PerspectiveCamera;
 use crate::color::Rgb;
 use crate::geometry::Ray;
@@ -44,7 +44,7 @@ impl Integrator for IrradianceCacheIntegrator<'_> {
             if v.depth != 1 {
                 return None;
             }
-            let (lambertian, exact) = lambertian_part(v.brdf, v.wo)?;
+            let (lambertian, exact) = v.brdf.lambertian_part(v.wo)?;
             let e = self.cache.lookup(v.hit.p, v.frame.n, &self.metric);
             self.lookups.count(e.is_some());
             Some(Split::cached(lambertian * e?, lambertian, exact).ending(scene))

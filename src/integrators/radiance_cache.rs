@@ -55,7 +55,6 @@ use super::Integrator;
 use crate::brdf::hsh_table::{band_report, BandReport, HshBrdfTable};
 use crate::brdf::AnyBrdf;
 use crate::cache::envelope::LambertianEnvelope;
-use crate::cache::lambertian_part;
 use crate::cache::pilot::{run_pilot, PilotContext, PilotEstimate};
 use crate::cache::radiance::{
     fill_radiance, irradiance, shade_base_clamped, shade_clamped, FillContext, MaterialShading,
@@ -236,7 +235,7 @@ impl RadianceCacheIntegrator<'_> {
                 let (lambertian, exact, signed) = match &shading.envelope {
                     Some(e) => (e.at(v.wo), false, true),
                     None => {
-                        let (l, exact) = lambertian_part(v.brdf, v.wo)?;
+                        let (l, exact) = v.brdf.lambertian_part(v.wo)?;
                         (l, exact, false)
                     }
                 };
@@ -365,7 +364,7 @@ pub fn material_shading(
 fn has_lambertian_part(brdf: &AnyBrdf) -> bool {
     [glam::Vec3::Z, glam::Vec3::new(0.866, 0.0, 0.5)]
         .iter()
-        .all(|&wo| lambertian_part(brdf, wo).is_some())
+        .all(|&wo| brdf.lambertian_part(wo).is_some())
 }
 
 /// Table shading of a glTF material without a Lambertian part whose only

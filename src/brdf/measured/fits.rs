@@ -54,6 +54,7 @@ use crate::brdf::microfacet::reflect;
 use crate::brdf::BrdfSample;
 use crate::color::Rgb;
 use crate::math::sampling::{cosine_hemisphere_pdf, sample_cosine_hemisphere};
+use crate::math::INV_PI;
 
 /// SGD fit of one material (Bagher et al. 2012); every parameter per RGB channel.
 ///
@@ -120,6 +121,12 @@ fn geometry(wo: Vec3, wi: Vec3) -> Option<(f64, f64, f64, f64, f64)> {
 }
 
 impl Sgd {
+    /// The Lambertian part of f_r ([`AnyBrdf::lambertian_part`](crate::brdf::AnyBrdf::lambertian_part)): none. The specular term of
+    /// the fit can be negative, so ρD/π is not a lower bound of f_r.
+    pub fn lambertian_part(&self, _wo: Vec3) -> Option<(Rgb, bool)> {
+        None
+    }
+
     /// f_r **without** the cosine (f64 evaluation, reciprocal).
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
         let Some((cos_i, cos_o, cos_h, ih, _)) = geometry(wo, wi) else {
@@ -227,6 +234,14 @@ impl Abc {
         let (cos, sin) = (1.0 - x, (x * (2.0 - x)).max(0.0).sqrt());
         let (sp, cp) = (2.0 * std::f64::consts::PI * u.y as f64).sin_cos();
         glam::DVec3::new(sin * cp, sin * sp, cos).as_vec3()
+    }
+
+    /// The Lambertian part of f_r for `wo` above the surface ([`AnyBrdf::lambertian_part`](crate::brdf::AnyBrdf::lambertian_part)):
+    /// kD/π, kD clamped at 0 per channel (f = kD/π plus a non-negative
+    /// specular term, Löw et al. 2012), never all of f_r; `None` when kD ≤ 0.
+    pub fn lambertian_part(&self, _wo: Vec3) -> Option<(Rgb, bool)> {
+        let kd = Rgb::from_array(self.kd.map(|k| k as f32)).max(Rgb::ZERO);
+        (kd.max_element() > 0.0).then_some((kd * INV_PI, false))
     }
 
     /// f_r **without** the cosine (f64 evaluation, reciprocal).

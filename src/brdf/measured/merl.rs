@@ -210,6 +210,12 @@ impl MerlBrdf {
         std::fs::write(path, bytes).map_err(|e| MeasuredError::io(path, e))
     }
 
+    /// The Lambertian part of f_r ([`AnyBrdf::lambertian_part`](crate::brdf::AnyBrdf::lambertian_part)): none, measured data have no
+    /// analytic diffuse term.
+    pub fn lambertian_part(&self, _wo: Vec3) -> Option<(Rgb, bool)> {
+        None
+    }
+
     /// f_r **without** the cosine, nearest bin; zero below the surface or
     /// where the sample is missing.
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {

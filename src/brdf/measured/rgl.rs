@@ -691,6 +691,12 @@ impl RglBrdf {
         Some(rgb * (self.ndf.eval(u_h, p0) / (4.0 * sigma)))
     }
 
+    /// The Lambertian part of f_r ([`AnyBrdf::lambertian_part`](crate::brdf::AnyBrdf::lambertian_part)): none, measured data have no
+    /// analytic diffuse term.
+    pub fn lambertian_part(&self, _wo: Vec3) -> Option<(Rgb, bool)> {
+        None
+    }
+
     /// f_r(wo, wi) **without** the cosine (local frame; `wo` towards the viewer,
     /// `wi` towards the light; zero below the surface).
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
