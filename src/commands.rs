@@ -543,7 +543,7 @@ fn brdf_bake(
                 println!(
                     "{}: {chosen}, error {error}, {} table, {:.1} KiB, {:.2} s -> {}",
                     entry.name(),
-                    if baked.table.is_isotropic() {
+                    if baked.table.is_tabulated_in_theta_only() {
                         "isotropic"
                     } else {
                         "anisotropic"

@@ -147,6 +147,22 @@ impl AshikhminShirley {
         None
     }
 
+    /// Isotropy ([`AnyBrdf::is_isotropic`](super::AnyBrdf::is_isotropic)): the lobe's exponent
+    /// (nu h.x² + nv h.y²)/(1 − h.z²) is invariant under rotations about the
+    /// normal only when nu = nv (the Schlick and diffuse terms are isotropic,
+    /// and the lobe does not vanish with Rs = 0).
+    #[inline]
+    pub fn is_isotropic(&self) -> bool {
+        self.nu == self.nv
+    }
+
+    /// Mirror symmetry y → −y ([`AnyBrdf::is_mirror_symmetric`](super::AnyBrdf::is_mirror_symmetric)): h.y enters squared:
+    /// symmetric.
+    #[inline]
+    pub fn is_mirror_symmetric(&self) -> bool {
+        true
+    }
+
     /// f_r without the cosine (0 unless wo.z > 0 and wi.z > 0).
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {

@@ -178,6 +178,21 @@ impl CookTorrance {
         (self.kd().max_element() > 0.0).then_some((self.kd() * INV_PI, false))
     }
 
+    /// Isotropy ([`AnyBrdf::is_isotropic`](super::AnyBrdf::is_isotropic)): f_r depends on the
+    /// directions only through z components and dot products (the half
+    /// vector's), which rotations about the normal keep: isotropic.
+    #[inline]
+    pub fn is_isotropic(&self) -> bool {
+        true
+    }
+
+    /// Mirror symmetry y → −y ([`AnyBrdf::is_mirror_symmetric`](super::AnyBrdf::is_mirror_symmetric)): the same z components
+    /// and dot products are unchanged by it: symmetric.
+    #[inline]
+    pub fn is_mirror_symmetric(&self) -> bool {
+        true
+    }
+
     /// f_r without the cosine (0 unless wo.z > 0 and wi.z > 0).
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {

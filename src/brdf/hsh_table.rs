@@ -9,11 +9,14 @@
 //!
 //! # Layout
 //! - **Isotropic** BRDFs (f invariant under a common rotation of wo, wi about
-//!   z, checked numerically): `f_i(θo)` at φo = 0 on `THETA_BINS` nodes
-//!   θo_k = k·(π/2)/K, k = 0..K−1 (0° to 88.6°), linearly interpolated and
-//!   held constant beyond the last node. A query at azimuth φo rotates the table's vector about z by +φo
+//!   z, as the model declares: [`AnyBrdf::is_isotropic`]): `f_i(θo)` at
+//!   φo = 0 on `THETA_BINS` nodes θo_k = k·(π/2)/K, k = 0..K−1 (0° to
+//!   88.6°), linearly interpolated and held constant beyond the last node. A
+//!   query at azimuth φo rotates the table's vector about z by +φo
 //!   (exact): ⟨Rz(−φo)λ, f⟩ = ⟨λ, Rz(φo) f⟩ because z-rotations are
-//!   orthogonal on the hemisphere.
+//!   orthogonal on the hemisphere. When the BRDF is also mirror-symmetric
+//!   ([`AnyBrdf::is_mirror_symmetric`]) the projection at φo = 0 uses half
+//!   the φi nodes (f is even in φi there).
 //! - **Anisotropic** BRDFs: `f_i(θo, φo)` on K × `PHI_BINS` nodes (φo
 //!   periodic), bilinear; no rotation.
 //!
@@ -217,38 +220,6 @@ impl Rule {
     }
 }
 
-/// A xorshift32 stream of numbers in [0, 1] (Marsaglia 2003) for the fixed
-/// direction sets of the symmetry checks.
-fn xorshift(mut state: u32) -> impl FnMut() -> f32 {
-    move || {
-        state ^= state << 13;
-        state ^= state >> 17;
-        state ^= state << 5;
-        state as f32 / u32::MAX as f32
-    }
-}
-
-/// Whether f(wo, wi) = f(wo', wi') under the reflection y → −y (checked at
-/// fixed pseudo-random direction pairs to 1e-4 relative, as
-/// [`is_isotropic`]). An isotropic BRDF with this symmetry is even in φi at
-/// φo = 0, so its projection there needs only φi ∈ (0, π).
-pub fn is_mirror_symmetric(brdf: &AnyBrdf) -> bool {
-    let mut next = xorshift(0x85eb_ca6bu32);
-    let dir = |a: f32, b: f32| {
-        let z = 0.1 + 0.85 * a;
-        let r = (1.0 - z * z).sqrt();
-        let phi = 2.0 * std::f32::consts::PI * b;
-        Vec3::new(r * phi.cos(), r * phi.sin(), z)
-    };
-    let mirror = |v: Vec3| Vec3::new(v.x, -v.y, v.z);
-    (0..24).all(|_| {
-        let (wo, wi) = (dir(next(), next()), dir(next(), next()));
-        let (f0, f1) = (brdf.eval(wo, wi), brdf.eval(mirror(wo), mirror(wi)));
-        let scale = f0.max_element().max(f1.max_element()).max(1e-6);
-        (f0 - f1).abs().max_element() <= 1e-4 * scale
-    })
-}
-
 /// f_i(wo) for all 100 coefficients and ‖f cos‖² per channel. `even`: f is
 /// even in φi (wo in the xz-plane, an isotropic mirror-symmetric BRDF), so
 /// only the nodes with φ < π are evaluated, their cosine sums doubled and
@@ -333,38 +304,11 @@ impl Default for PointProjector {
 impl PointProjector {
     /// The 100 coefficients of f·cos at `wo` per channel. `even`: `wo` lies in
     /// the xz-plane (φo = 0) and the BRDF is isotropic and mirror-symmetric
-    /// ([`is_isotropic`], [`is_mirror_symmetric`]), so half the nodes do.
+    /// ([`AnyBrdf::is_isotropic`], [`AnyBrdf::is_mirror_symmetric`]), so half
+    /// the nodes do.
     pub fn project(&self, brdf: &AnyBrdf, wo: Vec3, even: bool) -> [[f64; MAX_COEFFICIENTS]; 3] {
         project_at(brdf, wo, &self.rule, even, MAX_BANDS).0
     }
-}
-
-/// Whether f is invariant under rotating wo and wi together about z (checked
-/// at fixed pseudo-random direction pairs to 1e-4 relative).
-pub fn is_isotropic(brdf: &AnyBrdf) -> bool {
-    let dir = |a: f32, b: f32| {
-        let z = 0.1 + 0.85 * a;
-        let r = (1.0 - z * z).sqrt();
-        let phi = 2.0 * std::f32::consts::PI * b;
-        Vec3::new(r * phi.cos(), r * phi.sin(), z)
-    };
-    let rotate = |v: Vec3, a: f32| {
-        let (s, c) = a.sin_cos();
-        Vec3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
-    };
-    let mut next = xorshift(0x9e37_79b9u32);
-    for _ in 0..24 {
-        let wo = dir(next(), next());
-        let wi = dir(next(), next());
-        let a = 6.0 * next();
-        let f0 = brdf.eval(wo, wi);
-        let f1 = brdf.eval(rotate(wo, a), rotate(wi, a));
-        let scale = f0.max_element().max(f1.max_element()).max(1e-6);
-        if (f0 - f1).abs().max_element() > 1e-4 * scale {
-            return false;
-        }
-    }
-    true
 }
 
 /// Whether the BRDF is exactly Lambertian (the small exact rule applies).
@@ -400,7 +344,7 @@ fn project_nodes(
     };
     let rule = Rule::new(q);
     // φo = 0 for isotropic tables: wo in the xz-plane.
-    let even = phi_bins == 1 && is_mirror_symmetric(brdf);
+    let even = phi_bins == 1 && brdf.is_mirror_symmetric();
     (0..thetas.len() * phi_bins)
         .into_par_iter()
         .map(|node| {
@@ -482,7 +426,7 @@ pub fn band_report(brdf: &AnyBrdf, tolerance: f64) -> BandReport {
 }
 
 fn band_errors(brdf: &AnyBrdf, quadrature: Quadrature) -> [f64; MAX_BANDS] {
-    let phi_bins = if is_isotropic(brdf) { 1 } else { PHI_BINS };
+    let phi_bins = if brdf.is_isotropic() { 1 } else { PHI_BINS };
     let (thetas, weights) = error_nodes();
     let nodes = project_nodes(brdf, &thetas, phi_bins, quadrature, MAX_BANDS);
     truncation_errors(&nodes, &weights, phi_bins)
@@ -512,7 +456,7 @@ fn sufficient_quadrature(brdf: &AnyBrdf, bands: usize) -> Quadrature {
     if is_lambertian(brdf) {
         return QUADRATURE_DEFAULT;
     }
-    let phi_bins = if is_isotropic(brdf) { 1 } else { PHI_BINS };
+    let phi_bins = if brdf.is_isotropic() { 1 } else { PHI_BINS };
     let thetas = check_thetas();
     let reference = project_nodes(brdf, &thetas, phi_bins, QUADRATURE_DEFAULT, bands);
     let n2 = bands * bands;
@@ -579,7 +523,7 @@ impl HshBrdfTable {
             (1..=MAX_BANDS).contains(&bands),
             "bands {bands} not in 1..=10"
         );
-        let phi_bins = if is_isotropic(brdf) { 1 } else { PHI_BINS };
+        let phi_bins = if brdf.is_isotropic() { 1 } else { PHI_BINS };
         let nodes = project_nodes(brdf, &table_thetas(), phi_bins, quadrature, bands);
         let n2 = bands * bands;
         let mut data = Vec::with_capacity(nodes.len() * 3 * n2);
@@ -640,7 +584,9 @@ impl HshBrdfTable {
         }
     }
 
-    pub fn is_isotropic(&self) -> bool {
+    /// True when the table holds θo nodes only (an isotropic BRDF; a query
+    /// rotates the coefficients to its φo), false when it also has φo bins.
+    pub fn is_tabulated_in_theta_only(&self) -> bool {
         self.phi_bins == 1
     }
 
@@ -874,7 +820,7 @@ mod tests {
             GgxConductor::new(Rgb::new(0.9, 0.6, 0.3), 0.3).into(),
         ];
         for brdf in &brdfs {
-            assert!(is_isotropic(brdf) && is_mirror_symmetric(brdf));
+            assert!(brdf.is_isotropic() && brdf.is_mirror_symmetric());
             let wo = Vec3::new(0.6, 0.0, 0.8);
             let (full, n_full) = project_at(brdf, wo, &rule, false, MAX_BANDS);
             let (half, n_half) = project_at(brdf, wo, &rule, true, MAX_BANDS);
@@ -890,7 +836,7 @@ mod tests {
             }
         }
         let ward: AnyBrdf = Ward::new(Rgb::splat(0.1), Rgb::splat(0.4), 0.15, 0.4).into();
-        assert!(is_mirror_symmetric(&ward) && !is_isotropic(&ward));
+        assert!(ward.is_mirror_symmetric() && !ward.is_isotropic());
     }
 
     /// The ring-factored projection equals the direct sum Σ_nodes w g H_i
@@ -1049,7 +995,7 @@ mod tests {
             if let Some(coarse) = coarse {
                 assert_eq!(*coarse, q != QUADRATURE_DEFAULT, "{brdf:?}: {q:?}");
             }
-            let phi_bins = if is_isotropic(brdf) { 1 } else { PHI_BINS };
+            let phi_bins = if brdf.is_isotropic() { 1 } else { PHI_BINS };
             let thetas = table_thetas();
             let reference = project_nodes(brdf, &thetas, phi_bins, QUADRATURE_DEFAULT, *bands);
             let adaptive = project_nodes(brdf, &thetas, phi_bins, q, *bands);
@@ -1129,5 +1075,319 @@ mod tests {
             Err(HshTableError::Corrupt { .. })
         ));
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// A xorshift32 stream of numbers in [0, 1] (Marsaglia 2003) for the
+    /// fixed direction sets of the probes.
+    fn xorshift(mut state: u32) -> impl FnMut() -> f32 {
+        move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32
+        }
+    }
+
+    /// The probe that decided a table's φo bins before the models declared
+    /// their isotropy: f invariant under rotating wo and wi together about
+    /// z, checked at fixed pseudo-random direction pairs to 1e-4 relative.
+    fn probe_isotropic(brdf: &AnyBrdf) -> bool {
+        let dir = |a: f32, b: f32| {
+            let z = 0.1 + 0.85 * a;
+            let r = (1.0 - z * z).sqrt();
+            let phi = 2.0 * std::f32::consts::PI * b;
+            Vec3::new(r * phi.cos(), r * phi.sin(), z)
+        };
+        let rotate = |v: Vec3, a: f32| {
+            let (s, c) = a.sin_cos();
+            Vec3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
+        };
+        let mut next = xorshift(0x9e37_79b9u32);
+        for _ in 0..24 {
+            let wo = dir(next(), next());
+            let wi = dir(next(), next());
+            let a = 6.0 * next();
+            let f0 = brdf.eval(wo, wi);
+            let f1 = brdf.eval(rotate(wo, a), rotate(wi, a));
+            let scale = f0.max_element().max(f1.max_element()).max(1e-6);
+            if (f0 - f1).abs().max_element() > 1e-4 * scale {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// The probe that decided the half-range projection: f(wo, wi) =
+    /// f(wo', wi') under y → −y at fixed pseudo-random direction pairs, to
+    /// 1e-4 relative.
+    fn probe_mirror_symmetric(brdf: &AnyBrdf) -> bool {
+        let mut next = xorshift(0x85eb_ca6bu32);
+        let dir = |a: f32, b: f32| {
+            let z = 0.1 + 0.85 * a;
+            let r = (1.0 - z * z).sqrt();
+            let phi = 2.0 * std::f32::consts::PI * b;
+            Vec3::new(r * phi.cos(), r * phi.sin(), z)
+        };
+        let mirror = |v: Vec3| Vec3::new(v.x, -v.y, v.z);
+        (0..24).all(|_| {
+            let (wo, wi) = (dir(next(), next()), dir(next(), next()));
+            let (f0, f1) = (brdf.eval(wo, wi), brdf.eval(mirror(wo), mirror(wi)));
+            let scale = f0.max_element().max(f1.max_element()).max(1e-6);
+            (f0 - f1).abs().max_element() <= 1e-4 * scale
+        })
+    }
+
+    /// Models built here for [`declared_symmetries_equal_the_probes`]: each
+    /// family, anisotropic parameters, and anisotropic parameters whose
+    /// anisotropic lobe is zero (isotropic after all).
+    fn constructed_models() -> Vec<(String, AnyBrdf)> {
+        use crate::brdf::{
+            AshikhminShirley, BlinnPhong, CookTorrance, GgxPlastic, GltfPbr, Lafortune,
+            LafortuneLobe, Ward,
+        };
+        let lobe = |c: [f32; 3], n: f32, rho: f32| {
+            LafortuneLobe::new(Vec3::from(c), n, Rgb::splat(rho)).unwrap()
+        };
+        let mut models: Vec<(String, AnyBrdf)> = vec![
+            ("lambertian".into(), lambert()),
+            (
+                "conductor α=0.05".into(),
+                GgxConductor::new(Rgb::splat(0.9), 0.05).into(),
+            ),
+            (
+                "conductor α=0.6".into(),
+                GgxConductor::new(Rgb::new(0.9, 0.6, 0.3), 0.6).into(),
+            ),
+            (
+                "phong e=200".into(),
+                ModifiedPhong::new(Rgb::splat(0.1), Rgb::splat(0.8), 200.0).into(),
+            ),
+            (
+                "phong kd only".into(),
+                ModifiedPhong::new(Rgb::splat(0.5), Rgb::ZERO, 10.0).into(),
+            ),
+            (
+                "blinn-phong".into(),
+                BlinnPhong::new(Rgb::splat(0.2), Rgb::splat(0.5), 40.0).into(),
+            ),
+            (
+                "ward isotropic".into(),
+                Ward::isotropic(Rgb::splat(0.2), Rgb::splat(0.5), 0.1).into(),
+            ),
+            (
+                "ward anisotropic".into(),
+                Ward::new(Rgb::splat(0.1), Rgb::splat(0.4), 0.15, 0.4).into(),
+            ),
+            (
+                "ward anisotropic α, ks = 0".into(),
+                Ward::new(Rgb::splat(0.5), Rgb::ZERO, 0.1, 0.5).into(),
+            ),
+            (
+                "cook-torrance".into(),
+                CookTorrance::new(Rgb::splat(0.3), Rgb::splat(0.04), 0.2)
+                    .unwrap()
+                    .into(),
+            ),
+            (
+                "plastic".into(),
+                GgxPlastic::new(Rgb::new(0.5, 0.1, 0.1), 1.5, 0.1)
+                    .unwrap()
+                    .into(),
+            ),
+            ("lafortune default".into(), Lafortune::default().into()),
+            (
+                "lafortune anisotropic".into(),
+                Lafortune::new(Rgb::splat(0.1), &[lobe([-1.0, -0.4, 1.0], 40.0, 4.0)])
+                    .unwrap()
+                    .into(),
+            ),
+            (
+                "lafortune anisotropic lobe, ρ = 0".into(),
+                Lafortune::new(
+                    Rgb::splat(0.3),
+                    &[
+                        lobe([-1.0, -1.0, 1.0], 20.0, 2.0),
+                        lobe([-1.0, 0.2, 1.0], 10.0, 0.0),
+                    ],
+                )
+                .unwrap()
+                .into(),
+            ),
+            (
+                "lafortune retro".into(),
+                Lafortune::new(Rgb::ZERO, &[lobe([0.9, 0.9, 1.0], 8.0, 1.5)])
+                    .unwrap()
+                    .into(),
+            ),
+            (
+                "ashikhmin-shirley isotropic".into(),
+                AshikhminShirley::new(Rgb::splat(0.3), Rgb::splat(0.5), 80.0, 80.0)
+                    .unwrap()
+                    .into(),
+            ),
+            (
+                "ashikhmin-shirley anisotropic".into(),
+                AshikhminShirley::new(Rgb::splat(0.3), Rgb::splat(0.5), 10.0, 300.0)
+                    .unwrap()
+                    .into(),
+            ),
+            (
+                "ashikhmin-shirley anisotropic, Rs = 0".into(),
+                AshikhminShirley::new(Rgb::ZERO, Rgb::splat(0.5), 10.0, 300.0)
+                    .unwrap()
+                    .into(),
+            ),
+        ];
+        for (metallic, roughness, specular) in [
+            (0.0, 0.5, 1.0),
+            (1.0, 0.3, 1.0),
+            (0.0, 1.0, 0.0),
+            (0.3, 0.05, 0.5),
+        ] {
+            models.push((
+                format!("gltf m={metallic} r={roughness} s={specular}"),
+                GltfPbr::new(
+                    Rgb::new(0.6, 0.4, 0.2),
+                    metallic,
+                    roughness,
+                    1.5,
+                    specular,
+                    Rgb::ONE,
+                )
+                .into(),
+            ));
+        }
+        let data = crate::brdf::library::resolve_data_dir(None);
+        if data.join("brdf/fits").is_dir() {
+            use crate::brdf::measured::{fits, merl, MerlBrdf};
+            for name in ["gold-metallic-paint", "white-diffuse-bball"] {
+                models.push((format!("sgd {name}"), fits::sgd(name).unwrap().into()));
+                models.push((format!("abc {name}"), fits::abc(name).unwrap().into()));
+            }
+            // A MERL table synthesised from an SGD fit (no MERL file is in the data folder).
+            let fit = fits::sgd("gold-metallic-paint").unwrap();
+            let dir =
+                std::env::temp_dir().join(format!("radcache-symmetry-{}", std::process::id()));
+            std::fs::create_dir_all(&dir).unwrap();
+            let path = dir.join("gold.binary");
+            MerlBrdf::write_tabulated(&path, |th, td, pd| {
+                let (wo, wi) = merl::directions_from_half_diff(th, 0.3, td, pd);
+                let f = fit.eval(wo, wi);
+                [f.x as f64, f.y as f64, f.z as f64]
+            })
+            .unwrap();
+            let table = MerlBrdf::load(&path).unwrap().leak();
+            std::fs::remove_dir_all(&dir).ok();
+            models.push(("merl synthesised".into(), table.into()));
+        } else {
+            println!(
+                "note: no fits at {} (set RADCACHE_DATA): fits and MERL skipped",
+                data.display()
+            );
+        }
+        models
+    }
+
+    /// The BRDFs of the library entries (`brdfs/*.toml`; measured ones when
+    /// their data are present) and of every material of the shipped scenes
+    /// (`scenes/`, the golden-image variant), at uv 0 and on a 32 × 32 uv
+    /// grid for textured materials, with the black and white base colours
+    /// a textured table takes.
+    fn library_and_scene_models() -> Vec<(String, AnyBrdf)> {
+        use crate::brdf::library::{resolve_data_dir, Library, LibraryError};
+        let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+        let data = resolve_data_dir(None);
+        let library = Library::open(&root.join("brdfs"), &data).unwrap();
+        let mut models = Vec::new();
+        for entry in library.entries() {
+            match entry.brdf() {
+                Ok(b) => models.push((format!("library {}", entry.name()), b)),
+                Err(LibraryError::Data { data, .. }) if !data.exists() => {
+                    println!("note: {} skipped: no {}", entry.name(), data.display());
+                }
+                Err(e) => panic!("{}: {e}", entry.name()),
+            }
+        }
+        let mut scenes: Vec<std::path::PathBuf> = Vec::new();
+        for dir in std::fs::read_dir(root.join("scenes")).unwrap() {
+            let dir = dir.unwrap().path();
+            if !dir.is_dir() {
+                continue;
+            }
+            for file in std::fs::read_dir(&dir).unwrap() {
+                let file = file.unwrap().path();
+                if file.extension().is_some_and(|e| e == "gltf" || e == "toml") {
+                    scenes.push(file);
+                }
+            }
+        }
+        scenes.push(root.join("tests/data/reference/cbox_variant/cbox_metal.gltf"));
+        scenes.sort();
+        let options = crate::scene::SceneOptions {
+            library: crate::scene::LibraryLocation {
+                brdfs: Some(root.join("brdfs")),
+                data: Some(data),
+            },
+            ..Default::default()
+        };
+        for path in scenes {
+            let scene = match crate::scene::load(&path, &options, None) {
+                Ok(scene) => scene,
+                Err(e) => {
+                    println!("note: {} skipped: {e}", path.display());
+                    continue;
+                }
+            };
+            for m in &scene.materials {
+                let name = format!("{} {}", path.display(), m.name);
+                models.push((name.clone(), m.brdf_at(&scene.textures, glam::Vec2::ZERO)));
+                if m.base_color_texture.is_none() {
+                    continue;
+                }
+                for k in 0..32 * 32 {
+                    let uv = (glam::Vec2::new((k % 32) as f32, (k / 32) as f32) + 0.5) / 32.0;
+                    models.push((format!("{name} uv {uv}"), m.brdf_at(&scene.textures, uv)));
+                }
+                for base in [Rgb::ZERO, Rgb::ONE] {
+                    let mut plain = m.clone();
+                    plain.base_color_texture = None;
+                    plain.base_color = base.extend(m.base_color.w);
+                    models.push((
+                        format!("{name} base {base}"),
+                        plain.brdf_at(&scene.textures, glam::Vec2::ZERO),
+                    ));
+                }
+            }
+        }
+        models
+    }
+
+    /// The symmetries the models declare ([`AnyBrdf::is_isotropic`],
+    /// [`AnyBrdf::is_mirror_symmetric`]) choose a table's φo bins and its
+    /// half-range projection. They replaced the numerical probes above;
+    /// the probes stay here as the independent check: on the library's
+    /// entries, the shipped scenes' materials and the constructed models,
+    /// declared and probed answers agree, so tables are baked as the probes
+    /// baked them. The anisotropic models must be seen as such (else the
+    /// comparison checks nothing).
+    #[test]
+    fn declared_symmetries_equal_the_probes() {
+        let mut models = constructed_models();
+        models.extend(library_and_scene_models());
+        let mut failures = Vec::new();
+        let mut anisotropic = 0;
+        for (name, brdf) in &models {
+            let (iso, probe_iso) = (brdf.is_isotropic(), probe_isotropic(brdf));
+            let (mirror, probe_mirror) = (brdf.is_mirror_symmetric(), probe_mirror_symmetric(brdf));
+            anisotropic += usize::from(!probe_iso);
+            if iso != probe_iso || mirror != probe_mirror {
+                failures.push(format!(
+                    "{name}: declared isotropic {iso}, mirror-symmetric {mirror}; probed {probe_iso}, {probe_mirror}"
+                ));
+            }
+        }
+        println!("{} models, {anisotropic} anisotropic", models.len());
+        assert!(anisotropic >= 5, "only {anisotropic} anisotropic models");
+        assert!(failures.is_empty(), "{}", failures.join("\n"));
     }
 }

@@ -178,10 +178,22 @@ impl Lafortune {
         &self.lobes[..self.count]
     }
 
-    /// True when every lobe has Cx = Cy (rotation about the normal changes nothing).
+    /// Isotropy ([`AnyBrdf::is_isotropic`](super::AnyBrdf::is_isotropic)): a lobe's
+    /// Cx wo.x wi.x + Cy wo.y wi.y + Cz wo.z wi.z is invariant under rotations
+    /// about the normal when Cx = Cy (then the tangential terms are Cx times
+    /// a dot product); lobes with ρ = 0 contribute nothing.
     #[inline]
     pub fn is_isotropic(&self) -> bool {
-        self.lobes().iter().all(|l| l.c.x == l.c.y)
+        self.lobes()
+            .iter()
+            .all(|l| l.c.x == l.c.y || l.rho == Rgb::ZERO)
+    }
+
+    /// Mirror symmetry y → −y ([`AnyBrdf::is_mirror_symmetric`](super::AnyBrdf::is_mirror_symmetric)): wo.y wi.y is
+    /// unchanged by it, for any C: symmetric.
+    #[inline]
+    pub fn is_mirror_symmetric(&self) -> bool {
+        true
     }
 
     /// Per lobe: unit axis r̂ (or zero), |r|^n and the sampling weight; and the

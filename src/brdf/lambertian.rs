@@ -41,6 +41,20 @@ impl Lambertian {
         Some((self.albedo * INV_PI, true))
     }
 
+    /// Isotropy ([`AnyBrdf::is_isotropic`](super::AnyBrdf::is_isotropic)): f_r is constant,
+    /// so isotropic.
+    #[inline]
+    pub fn is_isotropic(&self) -> bool {
+        true
+    }
+
+    /// Mirror symmetry y → −y ([`AnyBrdf::is_mirror_symmetric`](super::AnyBrdf::is_mirror_symmetric)): f_r is constant,
+    /// so symmetric.
+    #[inline]
+    pub fn is_mirror_symmetric(&self) -> bool {
+        true
+    }
+
     /// f_r(wo, wi) = albedo/π for wo, wi above the surface, else 0 (no cosine).
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {

@@ -48,7 +48,9 @@
 //! | [`AnyBrdf::Sgd`], [`AnyBrdf::Abc`] | fits of the MERL materials (Bagher et al. 2012; Löw et al. 2012) | `measured/fits.rs` |
 //!
 //! Each model declares its own Lambertian part (`lambertian_part`: the
-//! constant k(wo)·ρ/π part of f_r that a cache may shade). The measured tables are
+//! constant k(wo)·ρ/π part of f_r that a cache may shade) and symmetries
+//! (`is_isotropic`, `is_mirror_symmetric`: the φo bins and the half-range
+//! projection of its HSH table, [`hsh_table`]). The measured tables are
 //! held by `&'static` reference so that [`AnyBrdf`] stays `Copy` and
 //! monomorphic: whoever loads a file leaks it once (`RglBrdf::leak`,
 //! `MerlBrdf::leak`) for the life of the process. The SGD/ABC fits are small
@@ -195,22 +197,26 @@ fn check_range(name: &str, x: f32, lo: f32, hi: f32) -> Result<(), String> {
 
 impl AnyBrdf {
     /// Whether f_r is invariant under rotating wo and wi together about the
-    /// normal. Ward with αx ≠ αy, Ashikhmin–Shirley with nu ≠ nv and Lafortune
-    /// with a lobe Cx ≠ Cy are anisotropic; the measured sources read here are
-    /// isotropic (RGL anisotropic files are refused, MERL is isotropic by format).
+    /// normal, as each model declares it: Ward with αx ≠ αy and ks ≠ 0,
+    /// Ashikhmin–Shirley with nu ≠ nv and Lafortune with a lobe Cx ≠ Cy,
+    /// ρ ≠ 0 are anisotropic; the measured sources read here are isotropic
+    /// (RGL anisotropic files are refused, MERL is isotropic by format). An
+    /// isotropic BRDF's HSH table holds θo nodes only ([`hsh_table`]).
+    #[inline]
     pub fn is_isotropic(&self) -> bool {
-        match self {
-            AnyBrdf::Ward(b) => {
-                let (ax, ay) = b.alpha();
-                ax == ay
-            }
-            AnyBrdf::AshikhminShirley(b) => {
-                let (nu, nv) = b.exponents();
-                nu == nv
-            }
-            AnyBrdf::Lafortune(b) => b.is_isotropic(),
-            _ => true,
-        }
+        dispatch!(self, b => b.is_isotropic())
+    }
+
+    /// Whether f_r is unchanged by the reflection y → −y of both directions,
+    /// as each model declares it (every model here: their lobes are
+    /// functions of z components, dot products and squares of x and y
+    /// components; the measured tables are taken as symmetric, see
+    /// `measured/rgl.rs`). An isotropic BRDF with this symmetry is even in φi
+    /// at φo = 0, so its HSH projection there needs only φi ∈ (0, π)
+    /// ([`hsh_table`]).
+    #[inline]
+    pub fn is_mirror_symmetric(&self) -> bool {
+        dispatch!(self, b => b.is_mirror_symmetric())
     }
 
     /// The Lambertian part k(wo)·ρ/π of f_r for outgoing `wo` — a constant

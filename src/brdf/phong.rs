@@ -142,6 +142,21 @@ impl ModifiedPhong {
         (self.kd().max_element() > 0.0).then_some((self.kd() * INV_PI, self.ks() == Rgb::ZERO))
     }
 
+    /// Isotropy ([`AnyBrdf::is_isotropic`](super::AnyBrdf::is_isotropic)): the lobe is a power of
+    /// r·wi with r = (−wo.x, −wo.y, wo.z), which rotations about the normal
+    /// keep: isotropic.
+    #[inline]
+    pub fn is_isotropic(&self) -> bool {
+        true
+    }
+
+    /// Mirror symmetry y → −y ([`AnyBrdf::is_mirror_symmetric`](super::AnyBrdf::is_mirror_symmetric)): r·wi is unchanged by it:
+    /// symmetric.
+    #[inline]
+    pub fn is_mirror_symmetric(&self) -> bool {
+        true
+    }
+
     /// f_r without the cosine (0 unless wo.z > 0 and wi.z > 0).
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {

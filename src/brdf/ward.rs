@@ -118,6 +118,22 @@ impl Ward {
         (self.kd().max_element() > 0.0).then_some((self.kd() * INV_PI, self.ks() == Rgb::ZERO))
     }
 
+    /// Isotropy ([`AnyBrdf::is_isotropic`](super::AnyBrdf::is_isotropic)): the lobe's exponent
+    /// (h.x/αx)² + (h.y/αy)² is invariant under rotations about the normal
+    /// only when αx = αy; without a lobe (ks = 0) f_r = kd/π is isotropic too.
+    #[inline]
+    pub fn is_isotropic(&self) -> bool {
+        let (ax, ay) = self.alpha();
+        ax == ay || self.ks == Rgb::ZERO
+    }
+
+    /// Mirror symmetry y → −y ([`AnyBrdf::is_mirror_symmetric`](super::AnyBrdf::is_mirror_symmetric)): h.y enters squared:
+    /// symmetric.
+    #[inline]
+    pub fn is_mirror_symmetric(&self) -> bool {
+        true
+    }
+
     /// f_r without the cosine (0 unless wo.z > 0 and wi.z > 0).
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {

@@ -69,7 +69,7 @@ use super::radiance::{glossy_radius_scale, MaterialShading, ShadingMode};
 use super::radiance_gather::{
     gather_radiance, stratum_direction, BoundaryTables, RadianceGatherQuery, RadianceScratch,
 };
-use crate::brdf::hsh_table::{is_isotropic, is_mirror_symmetric, PointProjector};
+use crate::brdf::hsh_table::PointProjector;
 use crate::brdf::AnyBrdf;
 use crate::camera::PerspectiveCamera;
 use crate::color::Rgb;
@@ -164,7 +164,7 @@ pub fn run_pilot(
     let even: Vec<bool> = brdfs
         .iter()
         .zip(candidates)
-        .map(|(b, &c)| c && is_isotropic(b) && is_mirror_symmetric(b))
+        .map(|(b, &c)| c && b.is_isotropic() && b.is_mirror_symmetric())
         .collect();
     let offset = PILOT_SPACING / 2;
     let pixels: Vec<(usize, usize)> = (offset..s.height)

@@ -406,7 +406,7 @@ fn base_textured_shading(
         .clamp(2, crate::hsh::MAX_BANDS);
     let black = HshBrdfTable::bake_reported(&with_base(Rgb::ZERO), bands, &report);
     let white = HshBrdfTable::bake_reported(&with_base(Rgb::ONE), bands, &report);
-    if black.is_isotropic() != white.is_isotropic() {
+    if black.is_tabulated_in_theta_only() != white.is_tabulated_in_theta_only() {
         // Not expected of the glTF BRDF; no table pair then, not a panic.
         return None;
     }

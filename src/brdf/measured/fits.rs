@@ -127,6 +127,19 @@ impl Sgd {
         None
     }
 
+    /// Isotropy ([`AnyBrdf::is_isotropic`](crate::brdf::AnyBrdf::is_isotropic)): f_r depends on the
+    /// directions only through cosines and dot products (the half vector's):
+    /// isotropic.
+    pub fn is_isotropic(&self) -> bool {
+        true
+    }
+
+    /// Mirror symmetry y → −y ([`AnyBrdf::is_mirror_symmetric`](crate::brdf::AnyBrdf::is_mirror_symmetric)): the same cosines and dot
+    /// products are unchanged by it: symmetric.
+    pub fn is_mirror_symmetric(&self) -> bool {
+        true
+    }
+
     /// f_r **without** the cosine (f64 evaluation, reciprocal).
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
         let Some((cos_i, cos_o, cos_h, ih, _)) = geometry(wo, wi) else {
@@ -242,6 +255,19 @@ impl Abc {
     pub fn lambertian_part(&self, _wo: Vec3) -> Option<(Rgb, bool)> {
         let kd = Rgb::from_array(self.kd.map(|k| k as f32)).max(Rgb::ZERO);
         (kd.max_element() > 0.0).then_some((kd * INV_PI, false))
+    }
+
+    /// Isotropy ([`AnyBrdf::is_isotropic`](crate::brdf::AnyBrdf::is_isotropic)): f_r depends on the
+    /// directions only through cosines and dot products (the half vector's):
+    /// isotropic.
+    pub fn is_isotropic(&self) -> bool {
+        true
+    }
+
+    /// Mirror symmetry y → −y ([`AnyBrdf::is_mirror_symmetric`](crate::brdf::AnyBrdf::is_mirror_symmetric)): the same cosines and dot
+    /// products are unchanged by it: symmetric.
+    pub fn is_mirror_symmetric(&self) -> bool {
+        true
     }
 
     /// f_r **without** the cosine (f64 evaluation, reciprocal).

@@ -216,6 +216,19 @@ impl MerlBrdf {
         None
     }
 
+    /// Isotropy ([`AnyBrdf::is_isotropic`](crate::brdf::AnyBrdf::is_isotropic)): isotropic by format
+    /// (θh, θd, φd only).
+    pub fn is_isotropic(&self) -> bool {
+        true
+    }
+
+    /// Mirror symmetry y → −y ([`AnyBrdf::is_mirror_symmetric`](crate::brdf::AnyBrdf::is_mirror_symmetric)): taken as symmetric, like
+    /// the RGL tables (the mirror maps φd to π − φd, another bin of the same
+    /// table; the tests' synthetic tables are symmetric).
+    pub fn is_mirror_symmetric(&self) -> bool {
+        true
+    }
+
     /// f_r **without** the cosine, nearest bin; zero below the surface or
     /// where the sample is missing.
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {

@@ -34,6 +34,12 @@
 //! # Caveats
 //! - Only isotropic files (one φi slice) are read; anisotropic ones are refused
 //!   with [`MeasuredError::Anisotropic`].
+//! - The model is taken as mirror-symmetric (y → −y,
+//!   [`RglBrdf::is_mirror_symmetric`]), as an isotropic material is, and an
+//!   HSH table projects it on half the φi range at φo = 0. The tabulation
+//!   is symmetric only up to its noise: in the four files of the data folder
+//!   f_r at a direction pair and at its mirror image differ by up to 1.7 %
+//!   (at most 6e-4 of the file's peak value; 2·10⁵ pseudo-random pairs).
 //! - The `valid` mask and the `jacobian` flag are read but not used: the
 //!   reference evaluator ignores them as well.
 
@@ -695,6 +701,18 @@ impl RglBrdf {
     /// analytic diffuse term.
     pub fn lambertian_part(&self, _wo: Vec3) -> Option<(Rgb, bool)> {
         None
+    }
+
+    /// Isotropy ([`AnyBrdf::is_isotropic`](crate::brdf::AnyBrdf::is_isotropic)): isotropic, the only
+    /// files read (one φ slice): f_r depends on θo, θh and φh − φo.
+    pub fn is_isotropic(&self) -> bool {
+        true
+    }
+
+    /// Mirror symmetry y → −y ([`AnyBrdf::is_mirror_symmetric`](crate::brdf::AnyBrdf::is_mirror_symmetric)): taken as symmetric (module
+    /// doc, caveats: the tabulation is, up to its noise).
+    pub fn is_mirror_symmetric(&self) -> bool {
+        true
     }
 
     /// f_r(wo, wi) **without** the cosine (local frame; `wo` towards the viewer,
