@@ -70,10 +70,24 @@ fn brdf_or_skip(entry: &radcache::brdf::library::Entry) -> Option<AnyBrdf> {
 /// measures 1.11 at 80° (0.78 at 60°). Everything else: 1 %.
 fn energy_tolerance(model: Model, theta_deg: f32) -> Option<f32> {
     match model {
-        Model::Rgl | Model::Merl | Model::SgdFit | Model::AbcFit if theta_deg > 60.0 => None,
+        Model::Rgl | Model::Merl | Model::Sgd | Model::Abc if theta_deg > 60.0 => None,
         Model::BlinnPhong => Some(0.08),
         Model::GltfPbr => Some(0.10),
         _ => Some(0.01),
+    }
+}
+
+/// The descriptor names of the list of models (`brdf_models!`) are
+/// distinct and each parses to its own model.
+#[test]
+fn every_model_name_parses_to_its_model() {
+    let names: std::collections::BTreeSet<&str> = Model::ALL.iter().map(|m| m.name()).collect();
+    assert_eq!(names.len(), Model::ALL.len(), "duplicate names");
+    for &model in Model::ALL {
+        let parsed: Model = toml::Value::String(model.name().to_string())
+            .try_into()
+            .unwrap_or_else(|e| panic!("{}: {e}", model.name()));
+        assert_eq!(parsed, model);
     }
 }
 
@@ -86,6 +100,12 @@ fn every_entry_loads_conserves_energy_and_is_reciprocal() {
         let Some(brdf) = brdf_or_skip(entry) else {
             continue;
         };
+        assert_eq!(
+            brdf.model(),
+            entry.model(),
+            "{}: the descriptor's model builds another variant",
+            entry.name()
+        );
         // White furnace: directional albedo ≤ 1 + tolerance (64² stratified samples).
         for theta_deg in [0.0f32, 30.0, 60.0, 80.0] {
             let (mean, sigma) = directional_albedo(&brdf, theta_deg.to_radians(), 64);

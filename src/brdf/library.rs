@@ -5,7 +5,7 @@
 //! # Descriptor schema (see `brdfs/README.md` for every model's parameters)
 //! ```toml
 //! name = "gold-ggx"            # must equal the file stem
-//! model = "ggx-conductor"      # one of MODEL_NAMES
+//! model = "ggx-conductor"      # a Model name (Model::ALL)
 //! provenance = "..."           # who made it, from what
 //! licence = "..."
 //! bands = 8                    # optional: HSH band count override (1..=10)
@@ -60,24 +60,6 @@ pub const DATA_ENV: &str = "RADCACHE_DATA";
 pub const BAKED_DIR: &str = "baked";
 /// Version of the source hash recipe (bumped when it or the table format changes).
 pub const SOURCE_HASH_VERSION: u32 = 1;
-
-/// The models a descriptor's `model` key can name.
-pub const MODEL_NAMES: [&str; 14] = [
-    "lambertian",
-    "phong",
-    "blinn-phong",
-    "ward",
-    "ggx-conductor",
-    "gltf-pbr",
-    "cook-torrance",
-    "ggx-plastic",
-    "lafortune",
-    "ashikhmin-shirley",
-    "rgl",
-    "merl",
-    "sgd-fit",
-    "abc-fit",
-];
 
 /// The library folder: `explicit` (from `--brdfs` or `RADCACHE_BRDFS`), else
 /// `./brdfs` when it is a folder, else the repository's `brdfs/`.
@@ -203,38 +185,14 @@ impl<'de> Deserialize<'de> for Colour {
     }
 }
 
-/// The `model` key.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Model {
-    Lambertian,
-    Phong,
-    BlinnPhong,
-    Ward,
-    GgxConductor,
-    GltfPbr,
-    CookTorrance,
-    GgxPlastic,
-    Lafortune,
-    AshikhminShirley,
-    Rgl,
-    Merl,
-    SgdFit,
-    AbcFit,
-}
+/// The `model` key: the list of models of [`crate::brdf`], where its
+/// variants and names are generated with [`AnyBrdf`]'s.
+pub use super::Model;
 
 impl Model {
-    /// The descriptor spelling (`ggx-conductor`).
-    pub fn name(self) -> &'static str {
-        MODEL_NAMES[self as usize]
-    }
-
     /// True for models whose data come from a file of the data folder.
     pub fn has_source(self) -> bool {
-        matches!(
-            self,
-            Model::Rgl | Model::Merl | Model::SgdFit | Model::AbcFit
-        )
+        matches!(self, Model::Rgl | Model::Merl | Model::Sgd | Model::Abc)
     }
 
     /// False for models whose tabulation is not reciprocal (RGL: the data
@@ -516,17 +474,20 @@ impl Descriptor {
                 self.model.name()
             )));
         }
+        // One arm per model: its `[parameters]` schema (keys, ranges, the
+        // constructor's own checks), or its data file (crate::brdf, "One
+        // list of models").
         let brdf: AnyBrdf = match self.model {
             Model::Lambertian => {
                 let p: LambertianParams = self.parameters(path, text)?;
                 Lambertian::new(check.colour("albedo", p.albedo, 1.0)?).into()
             }
-            Model::Phong | Model::BlinnPhong => {
+            Model::ModifiedPhong | Model::BlinnPhong => {
                 let p: LobeParams = self.parameters(path, text)?;
                 let kd = check.colour("kd", p.kd, 1.0)?;
                 let ks = check.colour("ks", p.ks, 1.0)?;
                 let e = check.number("exponent", p.exponent, 0.0, MAX_EXPONENT)?;
-                if self.model == Model::Phong {
+                if self.model == Model::ModifiedPhong {
                     ModifiedPhong::new(kd, ks, e).into()
                 } else {
                     BlinnPhong::new(kd, ks, e).into()
@@ -548,7 +509,7 @@ impl Descriptor {
                 let ay = check.number("alpha_y", ay, 1e-3, 1.0)?;
                 Ward::new(kd, ks, ax, ay).into()
             }
-            Model::GgxConductor => {
+            Model::Conductor => {
                 let p: ConductorParams = self.parameters(path, text)?;
                 GgxConductor::new(
                     check.colour("f0", p.f0, 1.0)?,
@@ -620,7 +581,7 @@ impl Descriptor {
                 );
                 AnyBrdf::AshikhminShirley(b.map_err(|e| check.model_error(e))?)
             }
-            Model::Rgl | Model::Merl | Model::SgdFit | Model::AbcFit => {
+            Model::Rgl | Model::Merl | Model::Sgd | Model::Abc => {
                 return self.measured_spec(check);
             }
         };
@@ -639,10 +600,10 @@ impl Descriptor {
                 source.sha256
             )));
         }
-        let is_fit = matches!(self.model, Model::SgdFit | Model::AbcFit);
+        let is_fit = matches!(self.model, Model::Sgd | Model::Abc);
         let default_file = match self.model {
-            Model::SgdFit => Some("brdf/fits/merl_sgd_bagher2012.csv"),
-            Model::AbcFit => Some("brdf/fits/merl_abc_low2012.csv"),
+            Model::Sgd => Some("brdf/fits/merl_sgd_bagher2012.csv"),
+            Model::Abc => Some("brdf/fits/merl_abc_low2012.csv"),
             _ => None,
         };
         let file = match (&source.file, default_file) {
@@ -674,7 +635,7 @@ impl Descriptor {
         Ok(match self.model {
             Model::Rgl => Spec::Rgl(file),
             Model::Merl => Spec::Merl(file),
-            Model::SgdFit => Spec::Sgd(file, merl_name),
+            Model::Sgd => Spec::Sgd(file, merl_name),
             _ => Spec::Abc(file, merl_name),
         })
     }
