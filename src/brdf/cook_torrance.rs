@@ -170,6 +170,29 @@ impl CookTorrance {
         }
     }
 
+    /// The Lambertian part of f_r for `wo` above the surface ([`AnyBrdf::lambertian_part`](super::AnyBrdf::lambertian_part)):
+    /// kd/π (f = kd/π + the microfacet lobe), never all of f_r; `None` when
+    /// kd = 0.
+    #[inline]
+    pub fn lambertian_part(&self, _wo: Vec3) -> Option<(Rgb, bool)> {
+        (self.kd().max_element() > 0.0).then_some((self.kd() * INV_PI, false))
+    }
+
+    /// Isotropy ([`AnyBrdf::is_isotropic`](super::AnyBrdf::is_isotropic)): f_r depends on the
+    /// directions only through z components and dot products (the half
+    /// vector's), which rotations about the normal keep: isotropic.
+    #[inline]
+    pub fn is_isotropic(&self) -> bool {
+        true
+    }
+
+    /// Mirror symmetry y → −y ([`AnyBrdf::is_mirror_symmetric`](super::AnyBrdf::is_mirror_symmetric)): the same z components
+    /// and dot products are unchanged by it: symmetric.
+    #[inline]
+    pub fn is_mirror_symmetric(&self) -> bool {
+        true
+    }
+
     /// f_r without the cosine (0 unless wo.z > 0 and wi.z > 0).
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {

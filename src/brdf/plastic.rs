@@ -186,6 +186,29 @@ impl GgxPlastic {
         }
     }
 
+    /// The Lambertian part of f_r ([`AnyBrdf::lambertian_part`](super::AnyBrdf::lambertian_part)): none. The base's diffuse term
+    /// is weighted by the coat's transmission, a function of θi that
+    /// vanishes at the horizon, so no constant part can be split off.
+    #[inline]
+    pub fn lambertian_part(&self, _wo: Vec3) -> Option<(Rgb, bool)> {
+        None
+    }
+
+    /// Isotropy ([`AnyBrdf::is_isotropic`](super::AnyBrdf::is_isotropic)): f_r depends on the
+    /// directions only through z components and dot products (the half
+    /// vector's), which rotations about the normal keep: isotropic.
+    #[inline]
+    pub fn is_isotropic(&self) -> bool {
+        true
+    }
+
+    /// Mirror symmetry y → −y ([`AnyBrdf::is_mirror_symmetric`](super::AnyBrdf::is_mirror_symmetric)): the same z components
+    /// and dot products are unchanged by it: symmetric.
+    #[inline]
+    pub fn is_mirror_symmetric(&self) -> bool {
+        true
+    }
+
     /// f_r without the cosine (0 unless wo.z > 0 and wi.z > 0).
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {

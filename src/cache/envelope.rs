@@ -5,7 +5,7 @@
 //!
 //! The constant part is shaded from a 2-band record's irradiance
 //! (`c · E`, exact: a constant in wi sees only the irradiance), and the
-//! remainder is path traced like the analytic splits' (`cache/mod.rs`,
+//! remainder is path traced like the analytic splits' (`integrators/irradiance_cache.rs`,
 //! "What is cached"). The split is unbiased for any `c`: the integrator
 //! continues with the *signed* remainder `f_r − c` (no clamp), so where
 //! the tabulated minimum overshoots the true one (between grid nodes, near

@@ -329,7 +329,7 @@ fn visit_pixel<E>(
     let (frame, ng) = shading_frame(&hit, material.double_sided);
     let wo = frame.to_local(-ray.dir);
     let brdf = material.brdf_at(&scene.textures, hit.uv);
-    if super::lambertian_part(&brdf, wo).is_none() {
+    if brdf.lambertian_part(wo).is_none() {
         return;
     }
 

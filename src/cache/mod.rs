@@ -47,68 +47,10 @@ pub mod radiance_gather;
 pub mod radius;
 pub mod weights;
 
-use glam::Vec3;
-
-use crate::brdf::AnyBrdf;
-use crate::color::Rgb;
-use crate::math::INV_PI;
-
 pub use counters::LookupCounters;
 pub use index::SphereIndex;
 pub use irradiance::{IrradianceCache, IrradianceRecord};
 pub use weights::Metric;
-
-/// The Lambertian part k(wo)·ρ/π of `brdf` that the cache may shade (see the
-/// module doc), and whether it is all of f_r; `None` when there is none.
-#[inline]
-pub fn lambertian_part(brdf: &AnyBrdf, wo: Vec3) -> Option<(Rgb, bool)> {
-    if wo.z <= 0.0 {
-        return None;
-    }
-    match brdf {
-        AnyBrdf::Lambertian(l) => Some((l.albedo * INV_PI, true)),
-        AnyBrdf::Conductor(_) => None,
-        // f = kd/π + a specular lobe: the kd/π part is exactly Lambertian.
-        AnyBrdf::ModifiedPhong(b) => {
-            (b.kd().max_element() > 0.0).then_some((b.kd() * INV_PI, b.ks() == Rgb::ZERO))
-        }
-        AnyBrdf::BlinnPhong(b) => {
-            (b.kd().max_element() > 0.0).then_some((b.kd() * INV_PI, b.ks() == Rgb::ZERO))
-        }
-        AnyBrdf::Ward(b) => {
-            (b.kd().max_element() > 0.0).then_some((b.kd() * INV_PI, b.ks() == Rgb::ZERO))
-        }
-        AnyBrdf::CookTorrance(b) => {
-            (b.kd().max_element() > 0.0).then_some((b.kd() * INV_PI, false))
-        }
-        AnyBrdf::Lafortune(b) => (b.kd().max_element() > 0.0).then_some((
-            b.kd() * INV_PI,
-            b.lobes().iter().all(|l| l.rho() == Rgb::ZERO),
-        )),
-        // Diffuse terms weighted by a function of θi that vanishes at the
-        // horizon (no constant part), measured data, and SGD (whose specular
-        // term can be negative): nothing to split off.
-        AnyBrdf::GgxPlastic(_)
-        | AnyBrdf::AshikhminShirley(_)
-        | AnyBrdf::Rgl(_)
-        | AnyBrdf::Merl(_)
-        | AnyBrdf::Sgd(_) => None,
-        // ABC: kD/π plus a non-negative specular term (Löw et al. 2012).
-        AnyBrdf::Abc(b) => {
-            let kd = Rgb::from_array(b.kd.map(|k| k as f32)).max(Rgb::ZERO);
-            (kd.max_element() > 0.0).then_some((kd * INV_PI, false))
-        }
-        AnyBrdf::GltfPbr(b) => {
-            let (m, s) = (b.metallic(), b.specular_factor());
-            if m >= 1.0 || b.base_color.max_element() <= 0.0 {
-                return None;
-            }
-            let exact = m == 0.0 && s == 0.0;
-            let k = b.lambertian_factor(wo.z);
-            (k > 0.0).then_some((b.base_color * (k * INV_PI), exact))
-        }
-    }
-}
 
 /// Σ w below this is a miss (TL weights are in (0, 1]; Ward's ≥ κ).
 pub const MIN_WEIGHT: f32 = 1e-4;

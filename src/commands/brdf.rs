@@ -229,7 +229,7 @@ fn bake(
                 println!(
                     "{}: {chosen}, error {error}, {} table, {:.1} KiB, {:.2} s -> {}",
                     entry.name(),
-                    if baked.table.is_isotropic() {
+                    if baked.table.is_tabulated_in_theta_only() {
                         "isotropic"
                     } else {
                         "anisotropic"

@@ -19,21 +19,17 @@
 //! the camera. Deeper vertices, and vertices without a Lambertian part, are
 //! path traced.
 //!
-//! The scenes' BRDF is the glTF dielectric, whose "diffuse" lobe
-//! (1 − m)(1 − s·max F_d(|v·h|))·ρ/π depends on the half vector, so it is not
-//! albedo × irradiance. We split f_r exactly: for outgoing wo,
-//! `f_r(wo, wi) = k(wo)·ρ/π + f_rem(wo, wi)` with the constant
-//! `k(wo) = (1 − m)(1 − s·max F_d(cos(π/4 + θo/2)))`. Because |v·h| ≥
-//! cos(π/4 + θo/2) for every wi in the upper hemisphere and F_d grows as |v·h|
-//! falls, f_rem ≥ 0 everywhere. The integrator shades
+//! At that vertex f_r splits exactly into the Lambertian part each model
+//! declares and a non-negative rest, `f_r(wo, wi) = k(wo)·ρ/π + f_rem(wo, wi)`
+//! ([`AnyBrdf::lambertian_part`](crate::brdf::AnyBrdf::lambertian_part); the
+//! glTF dielectric's split is derived in `brdf/gltf_pbr.rs`, "Lambertian part").
+//! The integrator shades
 //! `L_o = Le + NEE(f_r) + k ρ/π · E_cached + ∫ f_rem L_indirect cos`, the last
 //! term by continuing the BRDF-sampled path with throughput f_rem cos/pdf (the
 //! same ray also finds emitters for MIS with the full f_r). The only
-//! approximation left is the cache's interpolation of E; with specular 0 and
-//! metallic 0 (the walls of the default scene) k = 1 and f_rem = 0, and nothing
-//! but the direct-light MIS ray is traced. For the bevy Cornell box
-//! (roughness 0.5, specular 1, f0 = 0.04) k = 0.958 at normal view and 0.75 at
-//! θo = 60°: most of the indirect light is cached.
+//! approximation left is the cache's interpolation of E; where the part is all
+//! of f_r (the glTF walls of the default scene: specular 0, metallic 0, k = 1)
+//! f_rem = 0, and nothing but the direct-light MIS ray is traced.
 //!
 //! # Cost per phase, data sizes
 //! See the closing benchmark in the repository's notes; the stats JSON of a
@@ -58,7 +54,7 @@ use std::time::Instant;
 
 use crate::cache::irradiance::fill;
 use crate::cache::overture::{FillReport, FinalPassStats};
-use crate::cache::{lambertian_part, IrradianceCache, LookupCounters, Metric};
+use crate::cache::{IrradianceCache, LookupCounters, Metric};
 use crate::color::Rgb;
 use crate::geometry::Ray;
 use crate::math::Sampler;
@@ -84,7 +80,7 @@ impl Integrator for IrradianceCacheIntegrator<'_> {
             if v.depth != 1 {
                 return None;
             }
-            let (lambertian, exact) = lambertian_part(v.brdf, v.wo)?;
+            let (lambertian, exact) = v.brdf.lambertian_part(v.wo)?;
             let e = self.cache.lookup(v.hit.p, v.frame.n, &self.metric);
             self.lookups.count(e.is_some());
             Some(CachedPart::cached(lambertian * e?, lambertian, exact).ending(scene))

@@ -62,7 +62,7 @@
 use glam::Vec2;
 use rayon::prelude::*;
 
-use crate::brdf::hsh_table::{is_isotropic, is_mirror_symmetric, PointProjector};
+use crate::brdf::hsh_table::PointProjector;
 use crate::brdf::AnyBrdf;
 use crate::cache::hemisphere::{stratum_direction, HemisphereQuery, Strata, DOMAIN_GATHER};
 use crate::cache::overture::pixel_footprint;
@@ -163,7 +163,7 @@ pub fn run_pilot(
     let even: Vec<bool> = brdfs
         .iter()
         .zip(candidates)
-        .map(|(b, &c)| c && is_isotropic(b) && is_mirror_symmetric(b))
+        .map(|(b, &c)| c && b.is_isotropic() && b.is_mirror_symmetric())
         .collect();
     let offset = PILOT_SPACING / 2;
     let pixels: Vec<(usize, usize)> = (offset..s.height)
@@ -300,7 +300,7 @@ fn measure_site(
     let lambertian = match (split.mode, &split.envelope) {
         (ShadingMode::LambertianSplit, Some(e)) => e.at(wo),
         (ShadingMode::LambertianSplit, None) => {
-            crate::cache::lambertian_part(brdf, wo).map_or(Rgb::ZERO, |(l, _)| l)
+            brdf.lambertian_part(wo).map_or(Rgb::ZERO, |(l, _)| l)
         }
         _ => Rgb::ZERO,
     };

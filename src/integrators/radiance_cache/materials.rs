@@ -8,7 +8,6 @@ use std::sync::Arc;
 use crate::brdf::hsh_table::{band_report, BandReport, HshBrdfTable};
 use crate::brdf::AnyBrdf;
 use crate::cache::envelope::LambertianEnvelope;
-use crate::cache::lambertian_part;
 use crate::cache::radiance::{MaterialShading, ShadingMode};
 use crate::color::Rgb;
 use crate::scene::description::Material;
@@ -93,7 +92,7 @@ pub fn material_shading(
 fn has_lambertian_part(brdf: &AnyBrdf) -> bool {
     [glam::Vec3::Z, glam::Vec3::new(0.866, 0.0, 0.5)]
         .iter()
-        .all(|&wo| lambertian_part(brdf, wo).is_some())
+        .all(|&wo| brdf.lambertian_part(wo).is_some())
 }
 
 /// Table shading of a glTF material without a Lambertian part whose only
@@ -136,7 +135,7 @@ fn base_textured_shading(
         .clamp(2, crate::hsh::MAX_BANDS);
     let black = HshBrdfTable::bake_reported(&with_base(Rgb::ZERO), bands, &report);
     let white = HshBrdfTable::bake_reported(&with_base(Rgb::ONE), bands, &report);
-    if black.is_isotropic() != white.is_isotropic() {
+    if black.is_tabulated_in_theta_only() != white.is_tabulated_in_theta_only() {
         // Not expected of the glTF BRDF; no table pair then, not a panic.
         return None;
     }

@@ -61,7 +61,7 @@ use crate::cache::radiance::{
     RadianceCache, ShadingMode,
 };
 use crate::cache::radiance_gather::BoundaryTables;
-use crate::cache::{lambertian_part, LookupCounters, Metric};
+use crate::cache::{LookupCounters, Metric};
 use crate::color::Rgb;
 use crate::geometry::Ray;
 use crate::math::Sampler;
@@ -239,7 +239,7 @@ impl RadianceCacheIntegrator<'_> {
                 let (lambertian, exact, signed) = match &shading.envelope {
                     Some(e) => (e.at(v.wo), false, true),
                     None => {
-                        let (l, exact) = lambertian_part(v.brdf, v.wo)?;
+                        let (l, exact) = v.brdf.lambertian_part(v.wo)?;
                         (l, exact, false)
                     }
                 };
