@@ -120,6 +120,25 @@ pub fn spawn_ray_to(p: Vec3, ng: Vec3, target: Vec3, ng_target: Option<Vec3>) ->
     }
 }
 
+/// Shading frame and geometric normal of a hit, flipped toward the incoming ray
+/// for double-sided materials (the path tracer's rule).
+#[inline]
+pub fn shading_frame(hit: &SurfaceHit, double_sided: bool) -> (Frame, Vec3) {
+    if double_sided && !hit.front_face {
+        let f = hit.shading;
+        (
+            Frame {
+                t: f.t,
+                b: -f.b,
+                n: -f.n,
+            },
+            -hit.ng,
+        )
+    } else {
+        (hit.shading, hit.ng)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -137,24 +156,5 @@ mod tests {
             assert!(up.z > p.z && down.z < p.z, "{p} {up} {down}");
             assert_eq!(up.x, p.x);
         }
-    }
-}
-
-/// Shading frame and geometric normal of a hit, flipped toward the incoming ray
-/// for double-sided materials (the path tracer's rule).
-#[inline]
-pub fn shading_frame(hit: &SurfaceHit, double_sided: bool) -> (Frame, Vec3) {
-    if double_sided && !hit.front_face {
-        let f = hit.shading;
-        (
-            Frame {
-                t: f.t,
-                b: -f.b,
-                n: -f.n,
-            },
-            -hit.ng,
-        )
-    } else {
-        (hit.shading, hit.ng)
     }
 }

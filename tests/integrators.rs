@@ -10,7 +10,6 @@ use std::path::Path;
 use glam::{Vec2, Vec3};
 use radcache::color::Rgb;
 use radcache::integrators::render_with;
-use radcache::scene::description::Material;
 use radcache::scene::lights::Environment;
 use radcache::scene::Scene;
 use radcache::settings::{IntegratorKind, RenderSettings};
@@ -23,6 +22,9 @@ const INTEGRATORS: [IntegratorKind; 3] = [
     IntegratorKind::RadianceCache,
 ];
 
+/// Pixel → expected radiance, or `None` to skip the pixel (silhouettes).
+type Expected = Box<dyn Fn(&Scene, usize, usize) -> Option<Rgb>>;
+
 /// One analytic scene: the scene, its settings, which pixels to read and
 /// the value they must have.
 struct Case {
@@ -31,8 +33,7 @@ struct Case {
     width: usize,
     spp: u32,
     max_depth: u32,
-    /// Pixel → expected radiance, or `None` to skip the pixel (silhouettes).
-    expected: Box<dyn Fn(&Scene, usize, usize) -> Option<Rgb>>,
+    expected: Expected,
 }
 
 /// A diffuse convex sphere of albedo ρ in a uniform environment of radiance
@@ -76,18 +77,7 @@ fn white_furnace() -> Case {
 /// caches also the depth budget of their gathers).
 fn closed_sphere(max_depth: u32) -> Case {
     let (rho, le) = (0.7f32, 0.5f32);
-    let mut desc = scenes::description(scenes::camera_at(Vec3::ZERO, 60.0));
-    desc.materials.push(Material {
-        emissive: Rgb::splat(le),
-        ..scenes::lambert(Vec3::splat(rho))
-    });
-    // Flip winding so the front face (CCW) faces the centre.
-    let tris: Vec<[Vec3; 3]> = scenes::icosphere(3)
-        .iter()
-        .map(|t| [t[0] * 3.0, t[2] * 3.0, t[1] * 3.0])
-        .collect();
-    scenes::push_flat(&mut desc.mesh, &tris, 0);
-    let scene = Scene::from_description(Path::new("closed-furnace"), desc, None);
+    let scene = scenes::closed_sphere(rho, le);
     let expected = le * (1.0 - rho.powi(max_depth as i32)) / (1.0 - rho);
     Case {
         name: "closed sphere",

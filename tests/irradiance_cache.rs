@@ -194,17 +194,7 @@ fn converges_to_path_tracer_on_cornell_box() {
 #[test]
 fn closed_sphere_furnace_matches_geometric_series() {
     let (rho, le) = (0.7f32, 0.5f32);
-    let mut desc = scenes::description(scenes::camera_at(Vec3::ZERO, 60.0));
-    desc.materials.push(Material {
-        emissive: Rgb::splat(le),
-        ..scenes::lambert(Vec3::splat(rho))
-    });
-    let tris: Vec<[Vec3; 3]> = scenes::icosphere(3)
-        .iter()
-        .map(|t| [t[0] * 3.0, t[2] * 3.0, t[1] * 3.0])
-        .collect();
-    scenes::push_flat(&mut desc.mesh, &tris, 0);
-    let scene = Scene::from_description(Path::new("closed-furnace"), desc, None);
+    let scene = scenes::closed_sphere(rho, le);
     let camera = scene.camera(None, 24, 24).unwrap();
     let expected = le * (1.0 - rho.powi(8)) / (1.0 - rho);
     let exact = radcache::image_io::Image::from_fn(24, 24, |_, _| Rgb::splat(expected));

@@ -147,3 +147,21 @@ pub fn occluder_scene() -> Scene {
     });
     Scene::from_description(Path::new("occluder"), desc, None)
 }
+
+/// The inside of a closed sphere of radius 3 whose inner surface has albedo
+/// ρ and emits Le, seen from its centre: a path of at most D segments
+/// gathers Le (1 − ρ^D)/(1 − ρ) at every pixel.
+pub fn closed_sphere(rho: f32, le: f32) -> Scene {
+    let mut desc = description(camera_at(Vec3::ZERO, 60.0));
+    desc.materials.push(Material {
+        emissive: Rgb::splat(le),
+        ..lambert(Vec3::splat(rho))
+    });
+    // Flip winding so the front face (CCW) faces the centre.
+    let tris: Vec<[Vec3; 3]> = icosphere(3)
+        .iter()
+        .map(|t| [t[0] * 3.0, t[2] * 3.0, t[1] * 3.0])
+        .collect();
+    push_flat(&mut desc.mesh, &tris, 0);
+    Scene::from_description(Path::new("closed-furnace"), desc, None)
+}
