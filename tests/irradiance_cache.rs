@@ -189,7 +189,7 @@ fn converges_to_path_tracer_on_cornell_box() {
 /// closed form stays below 0.002 (measured 8e-4, 3e-4, 3e-5 for κ = 0.5, 1, 2).
 /// Every vertex is exactly Lambertian and there is no environment, so the
 /// paths end at the cached vertex and the light sample alone carries the
-/// direct light (`path::BrdfStrategy::None`); an MIS weight left on it would
+/// direct light (`transport::BrdfStrategy::None`); an MIS weight left on it would
 /// lose the BRDF ray's share (measured: mean −11 %).
 #[test]
 fn closed_sphere_furnace_matches_geometric_series() {

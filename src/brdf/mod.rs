@@ -345,7 +345,7 @@ impl AnyBrdf {
     }
 
     /// [`sample`](Self::sample) for continuing past a Lambertian split
-    /// (`integrators::path::CachedPart`): multi-lobe models whose split leaves
+    /// (`transport::CachedPart`): multi-lobe models whose split leaves
     /// mostly their specular lobe pick lobes by what the split leaves (glTF
     /// PBR); the others sample as usual. `f` is the full f_r, `pdf` this
     /// strategy's, which [`eval_pdf_remainder`](Self::eval_pdf_remainder)

@@ -176,7 +176,7 @@ pub struct RadianceRecord {
     pub pass: u16,
     pub pixel: [u16; 2],
     /// Tangent-plane distance to the nearest near-horizon occluder per
-    /// azimuth sector (gather.rs); a query farther than that in its sector
+    /// azimuth sector (`hemisphere.rs`); a query farther than that in its sector
     /// lies past the occluder and is not served.
     pub horizon: [f32; HORIZON_SECTORS],
     /// Relative variance of its gather's mean

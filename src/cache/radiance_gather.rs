@@ -24,7 +24,7 @@
 //! δθ = (δ·u(φ)) cos θ_j / r and one of constant φ at φ_k by
 //! δφ = (δ·v(φ_k)) / (r sin θ), with u = (cos φ, sin φ), v = (−sin φ, cos φ)
 //! and r the smaller hit distance of the two cells (the sign convention of
-//! [`super::gather`], checked there by finite differences). The solid angle
+//! [`super::irradiance`], checked there by finite differences). The solid angle
 //! swept, weighted by H_i on the boundary, times the radiance difference
 //! across it:
 //! `∇λ_i = Σ_k Σ_{j≥1} A_ijk (L_jk − L_{j−1,k}) / r
@@ -32,7 +32,7 @@
 //! `A_ijk = sin θ_j cos θ_j ∫_{φ_k}^{φ_k+1} H_i(θ_j, φ) u(φ) dφ` and
 //! `B_ijk = v(φ_k) ∫_{θ_j}^{θ_j+1} H_i(θ, φ_k) dθ`.
 //! With H_i → cos θ these are exactly the Ward–Heckbert irradiance terms of
-//! [`super::gather`] (tested). [`BoundaryTables`] holds A and B for one grid,
+//! [`super::irradiance`] (tested). [`BoundaryTables`] holds A and B for one grid,
 //! integrated by Gauss–Legendre once per render.
 //!
 //! # Rotational gradient (cell-constant model)
@@ -603,7 +603,7 @@ mod tests {
     use super::*;
 
     /// With H → cos θ on the cosine-stratified grid the generalised boundary
-    /// terms must equal the Ward–Heckbert terms of `gather.rs` (its formula
+    /// terms must equal the Ward–Heckbert terms of `irradiance.rs` (its formula
     /// restated here independently), for random cell radiance and distances.
     #[test]
     fn cos_basis_reduces_to_ward_heckbert() {
@@ -615,7 +615,7 @@ mod tests {
         let mut g = [[Vec2::ZERO; MAX_COEFFICIENTS]; 3];
         tables.gradient(1, &radiance, &distance, &mut g);
 
-        // Ward–Heckbert (Ward & Heckbert 1992; gather.rs), in f64.
+        // Ward–Heckbert (Ward & Heckbert 1992; irradiance.rs), in f64.
         let te = |j: usize| edges[j];
         let pe = |k: usize| std::f64::consts::TAU * k as f64 / n as f64;
         let mut wh = [[0.0f64; 2]; 3];
@@ -682,7 +682,7 @@ mod tests {
     }
 
     /// With H → cos θ the rotational edge terms equal the irradiance cache's
-    /// rotational gradient Σ L_jk ∫_cell (n × ω) dω (`gather.rs`, closed
+    /// rotational gradient Σ L_jk ∫_cell (n × ω) dω (`irradiance.rs`, closed
     /// form restated here), for random cell radiance.
     #[test]
     fn cos_basis_rotation_reduces_to_irradiance_rotational_gradient() {
