@@ -36,7 +36,7 @@
 //! |---|---|---|---|
 //! | `rho` | `Rgb` | (0.5, 0.5, 0.5) | base (diffuse) reflectance ρ, each channel in [0, 1] |
 //! | `eta` | `f32` | 1.5 | relative index of refraction η of the coat, in [1, 4] |
-//! | `alpha` | `f32` | 0.1 | GGX width α of the coat, in [[`MIN_ALPHA`](super::microfacet::MIN_ALPHA), 1] |
+//! | `alpha` | `f32` | 0.1 | GGX width α of the coat, in [[`MIN_ALPHA`], 1] |
 //!
 //! Constructor: [`GgxPlastic::new`]`(rho, eta, alpha) -> Result<GgxPlastic, String>`.
 //! Building one costs ≈ 3·10⁵ f32 evaluations (the table; a few ms): build

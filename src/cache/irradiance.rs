@@ -16,8 +16,8 @@
 //! World space; `grad_t[c]` is the translational gradient of channel c (a
 //! vector in the record's tangent plane, irradiance per metre) and
 //! `grad_r[c]` the rotational gradient (irradiance per radian): rotating the
-//! normal by a small angle δ about the unit axis a changes E_c by δ a·grad_r[c],
-//! so E_c(n) ≈ E_c + (n_i × n)·grad_r[c]. Irradiance is *indirect* only (the
+//! normal by a small angle δ about the unit axis a changes E_c by δ a·grad_r\[c\],
+//! so E_c(n) ≈ E_c + (n_i × n)·grad_r\[c\]. Irradiance is *indirect* only (the
 //! emission seen by the gather rays is the pixel's NEE, not the cache's).
 //!
 //! # Gradients from the strata ([`super::hemisphere`])

@@ -21,7 +21,7 @@
 //! pixel-centre sites that the jittered final samples would miss (with the
 //! floor on R instead, the final pass's hit rate fell steeply at large κ:
 //! `docs/decisions.md`, "Interpolation and records"). The glossiness factor is
-//! `s(n) = sqrt(n / 2)` ([`glossy_radius_scale`]): a glossy lobe resolves
+//! `s(n) = sqrt(n / 2)` ([`glossy_radius_scale`](super::radius::glossy_radius_scale)): a glossy lobe resolves
 //! angular detail ~π/n of the incident field, which changes faster under
 //! translation than the cos-weighted integral a 2-band (diffuse) record
 //! serves. √n (records grow ∝ n rather than n²) is a conservative choice:
@@ -164,7 +164,7 @@ pub struct RadianceRecord {
     /// Validity radius after all clamps and the glossy scale.
     pub radius: f32,
     /// ½ min hit distance of the gather (before clamps): the slot probe's
-    /// bound ([`slot_probe`]).
+    /// bound (the slot probe, `overture::slot_probe`).
     pub geometric_radius: f32,
     pub pixel_footprint: f32,
     /// Offset of the record's 9·bands² (15·bands² with rotational

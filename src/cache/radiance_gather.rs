@@ -37,7 +37,7 @@
 //!
 //! # Rotational gradient (cell-constant model)
 //! Tilting the record frame by a small rotation θ·a (a ⊥ n, record-local;
-//! the frame's axes turn by R = exp(θ[a]×)) changes
+//! the frame's axes turn by R = exp(θ\[a\]×)) changes
 //! `λ_i(θ) = ∫_{(R⁻¹ω)_z > 0} L(ω) H_i(R⁻¹ω) dω` by an interior term
 //! `∫ L ∇H_i·v dω`, v = −a × ω, and a horizon term (the hemisphere gains
 //! directions on one side and loses them on the other). For cell-constant L
@@ -413,7 +413,7 @@ pub struct RadianceGather<const N2: usize> {
     pub min_distance: f32,
     pub harmonic_distance: f32,
     /// Per azimuth sector, the smallest tangent-plane distance t·sin θ of the
-    /// near-horizon rays (θ > [`HORIZON_THETA_DEGREES`]; those beyond 80° do
+    /// near-horizon rays (θ > [`HORIZON_THETA_DEGREES`](super::hemisphere::HORIZON_THETA_DEGREES); those beyond 80° do
     /// not bound the radius): an occluder beside the record (e.g. a light
     /// fixture 1 cm below a ceiling) that a lookup must not reach past
     /// ([`super::radiance::RadianceRecord::horizon`]). Queries past it lie

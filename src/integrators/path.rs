@@ -1,4 +1,4 @@
-//! The reference path tracer (`--integrator path`): [`transport::trace_path`]
+//! The reference path tracer (`--integrator path`): [`trace_path`](crate::transport::trace_path)
 //! with no per-vertex hook, from every camera ray (Veach 1997; pbrt-v4's
 //! `PathIntegrator`, Mitsuba 3's `path`, the renderer it is validated against).
 //! The estimator and its conventions live in [`crate::transport`].

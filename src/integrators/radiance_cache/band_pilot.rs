@@ -26,7 +26,7 @@
 //! - truncation: `d_n = (π/K) Σ_k L_k f(ω_k, wo) − Σ_{i<n²} λ_i f_i(wo)`,
 //!   the Monte Carlo value of ∫ L f cos dω minus the n-band shading of the
 //!   same samples; `b_n² = d_n,A · d_n,B` estimates its square without the
-//!   gathers' noise (E[d_A d_B] = E[d_A] E[d_B] for independent gathers);
+//!   gathers' noise (E\[d_A d_B\] = E\[d_A\] E\[d_B\] for independent gathers);
 //! - record noise at a typical lookup: `S_n(δ) = Σ_i (λ_i + δ·∇λ_i) f_i(wo)`
 //!   at δ = ±r t, ±r b, r half the radius the overture would give an n-band
 //!   record here (½ the nearest hit, gradient-limited, over the glossy
