@@ -127,11 +127,14 @@ fn relative_error(case: &Case, integrator: IntegratorKind) -> ([f32; 3], usize) 
 /// Tolerance: the image mean's relative error must stay below 1 %. For the
 /// path tracer that is ≥ 3σ of its pixel noise (per-sample relative std
 /// < 50 % in both scenes; > 300 pixels × 64 spp and 576 × 128: σ of the
-/// mean < 0.3 % and < 0.2 %). The caches' records are noisy gathers (768 rays each) frozen
-/// into the image, which the pixel noise does not average; in both scenes
-/// the field they interpolate is constant, so interpolation adds no bias and
-/// their record noise (≈ 0.2 % per record, hundreds of records) stays well
-/// inside the same bound. Depth 1 (emission only) is exact for all.
+/// mean < 0.3 % and < 0.2 %). The caches' records are noisy gathers frozen
+/// into the image, which the pixel noise does not average; the fields they
+/// interpolate here are constant, so interpolation adds no bias. Measured
+/// over seeds 0–3 (this test with the seed varied): worst |error| 0.06 %
+/// (path), 0.17 % (irradiance cache), 0.20 % (radiance cache). What the
+/// bound catches: a cache gather one bounce short at D = 8 loses
+/// ρ⁷(1 − ρ)/(1 − ρ⁸) = 2.6 %, an environment counted twice 100 %. Depth
+/// 1 (emission only) is exact for all (bound 1e-5).
 #[test]
 fn analytic_scenes_on_every_integrator() {
     let cases = [
@@ -146,6 +149,12 @@ fn analytic_scenes_on_every_integrator() {
             let (error, pixels) = relative_error(case, integrator);
             assert!(pixels > 200, "{}: only {pixels} pixels read", case.name);
             let worst = error.iter().fold(0.0f32, |m, e| m.max(e.abs()));
+            eprintln!(
+                "{} (max depth {}), {}: relative error {error:?} over {pixels} pixels",
+                case.name,
+                case.max_depth,
+                integrator.name()
+            );
             let bound = if case.max_depth == 1 { 1e-5 } else { 0.01 };
             if worst >= bound {
                 failures.push(format!(
