@@ -742,7 +742,7 @@ impl HshBrdfTable {
         if bytes.len() < HEADER + 8 || &bytes[..8] != MAGIC {
             return Err(corrupt("bad magic or truncated header"));
         }
-        let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
+        let u32_at = |o: usize| u32::from_le_bytes(le_bytes(&bytes[o..]));
         let version = u32_at(8);
         if version != FORMAT_VERSION {
             return Err(HshTableError::Version {
@@ -751,7 +751,7 @@ impl HshBrdfTable {
             });
         }
         let (body, tail) = bytes.split_at(bytes.len() - 8);
-        if fnv1a(body) != u64::from_le_bytes(tail.try_into().unwrap()) {
+        if fnv1a(body) != u64::from_le_bytes(le_bytes(tail)) {
             return Err(corrupt("checksum mismatch (truncated or modified)"));
         }
         let (bands, theta_bins, phi_bins) = (
@@ -773,15 +773,15 @@ impl HshBrdfTable {
         let mut errors = [0.0f64; MAX_BANDS];
         for (i, e) in errors.iter_mut().enumerate() {
             let o = 56 + 8 * i;
-            *e = f64::from_le_bytes(bytes[o..o + 8].try_into().unwrap());
+            *e = f64::from_le_bytes(le_bytes(&bytes[o..]));
         }
-        let len = u64::from_le_bytes(bytes[136..144].try_into().unwrap()) as usize;
+        let len = u64::from_le_bytes(le_bytes(&bytes[136..])) as usize;
         if len != theta_bins * phi_bins * 3 * bands * bands || body.len() != HEADER + 4 * len {
             return Err(corrupt("payload size does not match the header"));
         }
         let data: Vec<f32> = body[HEADER..]
             .chunks_exact(4)
-            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .map(|c| f32::from_le_bytes(le_bytes(c)))
             .collect();
         if data.iter().any(|v| !v.is_finite()) || errors.iter().any(|e| !e.is_finite()) {
             return Err(corrupt("non-finite values"));
@@ -794,6 +794,16 @@ impl HshBrdfTable {
             data,
         })
     }
+}
+
+/// The first N bytes of `b` as an array (the caller has checked the length
+/// against the header; missing bytes would read as zero, never panic).
+fn le_bytes<const N: usize>(b: &[u8]) -> [u8; N] {
+    let mut out = [0u8; N];
+    for (o, v) in out.iter_mut().zip(b) {
+        *o = *v;
+    }
+    out
 }
 
 /// 64-bit FNV-1a (integrity check of the file, not a cryptographic hash).

@@ -101,7 +101,7 @@ impl FillReport {
         });
         match value {
             serde_json::Value::Object(map) => map,
-            _ => unreachable!("json! of an object literal"),
+            _ => serde_json::Map::new(),
         }
     }
 }
