@@ -191,6 +191,7 @@ pub fn read_exr(path: &Path) -> Result<Image, ImageError> {
                 .is_some()
         })
     });
+    check_exr_size(path, &meta)?;
     if !has_rgb {
         let found: Vec<String> = meta
             .headers
@@ -222,6 +223,64 @@ pub fn read_exr(path: &Path) -> Result<Image, ImageError> {
         .from_file(path)
         .map_err(read_error)?;
     Ok(exr_image.layer_data.channel_data.pixels)
+}
+
+/// Largest EXR layer radcache reads (environment maps, `compare` inputs):
+/// the render's own limits, so an image that could never be rendered or
+/// compared is refused before its pixels are allocated.
+pub const MAX_EXR_SIDE: usize = crate::settings::MAX_RESOLUTION;
+/// Largest EXR layer in pixels (see [`MAX_EXR_SIDE`]).
+pub const MAX_EXR_PIXELS: usize = crate::settings::MAX_PIXELS;
+
+/// The most a file of each EXR compression can expand: its raw pixel bytes
+/// over its compressed bytes (`None`: no bound is known, the pixel ceiling
+/// alone applies). Uncompressed 1; RLE 64 (a run of 128 bytes in 2);
+/// deflate, the last stage of ZIP, ZIPS and PXR24, at most 1032:1 (RFC 1951:
+/// a 258-byte match in two bits at best); PIZ's Huffman stage with its
+/// run-length code, 255 repeats of a code in about two bytes, under the same
+/// 1032; B44/B44A at least 3 bytes per 4 × 4 block of 2-byte samples.
+fn max_expansion(compression: exr::compression::Compression) -> Option<u64> {
+    use exr::compression::Compression as C;
+    match compression {
+        C::Uncompressed => Some(1),
+        C::RLE => Some(64),
+        C::ZIP1 | C::ZIP16 | C::PXR24 | C::PIZ => Some(1032),
+        C::B44 | C::B44A => Some(11),
+        _ => None,
+    }
+}
+
+/// Refuses a header whose layer exceeds the size ceilings, or whose raw
+/// pixel bytes a file of this length could not hold at its compression's
+/// largest expansion — before anything is allocated for it.
+fn check_exr_size(path: &Path, meta: &exr::meta::MetaData) -> Result<(), ImageError> {
+    let invalid = |message: String| ImageError::InvalidSize {
+        path: path.to_path_buf(),
+        message,
+    };
+    let file_len = std::fs::metadata(path).map_or(0, |m| m.len());
+    for header in &meta.headers {
+        let (w, h) = (header.layer_size.width(), header.layer_size.height());
+        if w > MAX_EXR_SIDE || h > MAX_EXR_SIDE || w.saturating_mul(h) > MAX_EXR_PIXELS {
+            return Err(invalid(format!(
+                "the header declares {w}×{h} pixels, beyond the {MAX_EXR_SIDE}-pixel side \
+                 and {MAX_EXR_PIXELS}-pixel limits"
+            )));
+        }
+        let raw = (w as u64)
+            .saturating_mul(h as u64)
+            .saturating_mul(header.channels.bytes_per_pixel as u64);
+        if let Some(ratio) = max_expansion(header.compression) {
+            if raw > file_len.saturating_mul(ratio) {
+                return Err(invalid(format!(
+                    "the header declares {w}×{h} pixels ({raw} bytes), more than a \
+                     {file_len}-byte file can hold at {:?}'s largest expansion ({ratio}:1)",
+                    header.compression
+                )));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Write `image` as a linear f32 RGB EXR (ZIP compression), atomically. Refuses

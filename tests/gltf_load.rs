@@ -780,6 +780,47 @@ fn missing_bin_is_an_error() {
     assert_contains(&message, &["buffer 0", "mesh.bin", "cannot be read"]);
 }
 
+/// An attribute naming an accessor that does not exist is an error naming
+/// the field; the gltf crate's own validation panicked on it (issue 22).
+#[test]
+fn out_of_range_attribute_accessor_is_an_error() {
+    let scratch = Scratch::new("bad-accessor");
+    let (mut json, bin) = mesh_gltf(&TRIANGLE, Some(&[0, 1, 2]), 4);
+    scratch.write("mesh.bin", &bin);
+    json["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 999.into();
+    let path = scratch.write_json("scene.gltf", &json);
+    let message = load_error(&path, &LoadOptions::default());
+    assert_contains(
+        &message,
+        &[
+            "meshes[0].primitives[0].attributes.POSITION",
+            "accessor 999",
+        ],
+    );
+    json["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 0.into();
+    json["meshes"][0]["primitives"][0]["indices"] = 7.into();
+    let path = scratch.write_json("indices.gltf", &json);
+    let message = load_error(&path, &LoadOptions::default());
+    assert_contains(&message, &["meshes[0].primitives[0].indices", "accessor 7"]);
+}
+
+/// A buffer whose declared byteLength is shorter than its views is an error
+/// (the glTF validator's BUFFER_VIEW_TOO_LONG), even when the file behind it
+/// holds the bytes (issue 22).
+#[test]
+fn views_beyond_the_declared_byte_length_are_an_error() {
+    let scratch = Scratch::new("short-byte-length");
+    let (mut json, bin) = mesh_gltf(&TRIANGLE, Some(&[0, 1, 2]), 4);
+    scratch.write("mesh.bin", &bin);
+    json["buffers"][0]["byteLength"] = 16.into();
+    let path = scratch.write_json("scene.gltf", &json);
+    let message = load_error(&path, &LoadOptions::default());
+    assert_contains(
+        &message,
+        &["buffer view", "lie outside buffer 0", "byteLength 16"],
+    );
+}
+
 #[test]
 fn buffer_shorter_than_byte_length_is_an_error() {
     let scratch = Scratch::new("short-buffer");

@@ -350,3 +350,48 @@ fn decode_png(path: &Path) -> (u32, u32, Vec<u8>, bool) {
     let srgb = reader.info().srgb.is_some();
     (info.width, info.height, buffer, srgb)
 }
+
+/// A 4 × 4 EXR written by radcache whose dataWindow is then set to `max`
+/// (inclusive corner): the header's sizes are all that changes.
+fn exr_with_data_window(dir: &Path, name: &str, max: (i32, i32)) -> PathBuf {
+    let path = dir.join(name);
+    let image = Image {
+        width: 4,
+        height: 4,
+        pixels: vec![Rgb::splat(0.5); 16],
+    };
+    write_exr(&path, &image).unwrap();
+    let mut bytes = fs::read(&path).unwrap();
+    let key = b"dataWindow\0box2i\0";
+    let at = bytes
+        .windows(key.len())
+        .position(|w| w == key)
+        .expect("dataWindow attribute")
+        + key.len()
+        + 4;
+    bytes[at + 8..at + 12].copy_from_slice(&max.0.to_le_bytes());
+    bytes[at + 12..at + 16].copy_from_slice(&max.1.to_le_bytes());
+    fs::write(&path, bytes).unwrap();
+    path
+}
+
+/// A corrupted header declaring a huge image is refused before its pixels
+/// are allocated (issue 22: a 60001² window made the reader allocate 43 GB
+/// and abort): beyond the side ceiling, and within it but beyond what the
+/// file's bytes can hold at its compression's largest expansion.
+#[test]
+fn exr_headers_declaring_more_than_the_file_holds_are_refused() {
+    let dir = scratch_dir("huge_header");
+    let huge = exr_with_data_window(&dir, "huge.exr", (60_000, 60_000));
+    let message = read_exr(&huge).unwrap_err().to_string();
+    assert!(
+        message.contains("huge.exr") && message.contains("60001×60001"),
+        "{message}"
+    );
+    let large = exr_with_data_window(&dir, "large.exr", (3999, 3999));
+    let message = read_exr(&large).unwrap_err().to_string();
+    assert!(
+        message.contains("large.exr") && message.contains("largest expansion"),
+        "{message}"
+    );
+}

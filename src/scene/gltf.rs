@@ -96,8 +96,8 @@ pub fn load_gltf(path: &Path, options: &LoadOptions) -> Result<SceneDescription,
         cause,
     })?;
     check_glb_container(path, &bytes)?;
-    let gltf::Gltf { document, blob } =
-        gltf::Gltf::from_slice(&bytes).map_err(|error| parse_error(path, error))?;
+    check_primitive_accessors(path, &bytes)?;
+    let gltf::Gltf { document, blob } = parse_contained(path, &bytes)?;
     drop(bytes);
     let folder = path.parent().unwrap_or_else(|| Path::new("")).to_path_buf();
 
@@ -203,6 +203,82 @@ fn parse_error(path: &Path, error: gltf::Error) -> SceneError {
         path: path.to_path_buf(),
         cause: cause.replace('\n', " "),
     }
+}
+
+/// `gltf::Gltf::from_slice`, with a panic inside the gltf crate's validation
+/// turned into an error naming the file (its validation indexes some arrays
+/// directly; [`check_primitive_accessors`] catches the known case first, with
+/// the field's name, and this is the backstop for the rest).
+fn parse_contained(path: &Path, bytes: &[u8]) -> Result<gltf::Gltf, SceneError> {
+    match std::panic::catch_unwind(|| gltf::Gltf::from_slice(bytes)) {
+        Ok(parsed) => parsed.map_err(|error| parse_error(path, error)),
+        Err(panic) => {
+            let message = panic
+                .downcast_ref::<String>()
+                .map(String::as_str)
+                .or_else(|| panic.downcast_ref::<&str>().copied())
+                .unwrap_or("no message");
+            Err(SceneError::Parse {
+                path: path.to_path_buf(),
+                cause: format!("invalid glTF (the gltf crate's validation failed: {message})"),
+            })
+        }
+    }
+}
+
+/// Every accessor index of a mesh primitive (attributes, indices, morph
+/// targets) must name an accessor (glTF 2.0 §3.7.2.1): the gltf crate's
+/// validation reads them unchecked and panics otherwise. Reads the JSON
+/// without validating it; malformed JSON is left to the parser's own error.
+fn check_primitive_accessors(path: &Path, bytes: &[u8]) -> Result<(), SceneError> {
+    let json: std::borrow::Cow<[u8]> = if bytes.starts_with(b"glTF") {
+        match gltf::Glb::from_slice(bytes) {
+            Ok(glb) => glb.json,
+            Err(_) => return Ok(()),
+        }
+    } else {
+        std::borrow::Cow::Borrowed(bytes)
+    };
+    let Ok(root) = serde_json::from_slice::<serde_json::Value>(&json) else {
+        return Ok(());
+    };
+    let count = root["accessors"].as_array().map_or(0, Vec::len);
+    let check = |field: String, value: &serde_json::Value| match value.as_u64() {
+        Some(index) if index as usize >= count => Err(SceneError::Parse {
+            path: path.to_path_buf(),
+            cause: format!("{field}: accessor {index} does not exist (the file has {count})"),
+        }),
+        _ => Ok(()),
+    };
+    let empty = Vec::new();
+    for (m, mesh) in root["meshes"]
+        .as_array()
+        .unwrap_or(&empty)
+        .iter()
+        .enumerate()
+    {
+        let primitives = mesh["primitives"].as_array().unwrap_or(&empty);
+        for (p, primitive) in primitives.iter().enumerate() {
+            let at = format!("meshes[{m}].primitives[{p}]");
+            check(format!("{at}.indices"), &primitive["indices"])?;
+            let targets = primitive["targets"].as_array().unwrap_or(&empty);
+            let maps = std::iter::once((format!("{at}.attributes"), &primitive["attributes"]))
+                .chain(
+                    targets
+                        .iter()
+                        .enumerate()
+                        .map(|(t, target)| (format!("{at}.targets[{t}]"), target)),
+                );
+            for (prefix, map) in maps {
+                if let Some(map) = map.as_object() {
+                    for (name, value) in map {
+                        check(format!("{prefix}.{name}"), value)?;
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Check the 12-byte GLB header (magic, version, total length) against the file size.
@@ -384,21 +460,23 @@ fn load_buffers(
     Ok(buffers)
 }
 
-/// Every buffer view must lie inside its buffer (§3.6.2.4).
+/// Every buffer view must lie inside its buffer's declared byteLength
+/// (§3.6.2.4; the data is at least that long, `load_buffers`).
 fn check_buffer_views(
     path: &Path,
     document: &gltf::Document,
     buffers: &[gltf::buffer::Data],
 ) -> Result<(), SceneError> {
     for view in document.views() {
-        let buffer_len = buffers.get(view.buffer().index()).map_or(0, |b| b.0.len());
+        let data_len = buffers.get(view.buffer().index()).map_or(0, |b| b.0.len());
+        let buffer_len = view.buffer().length().min(data_len);
         let end = view.offset().checked_add(view.length());
         if end.is_none_or(|end| end > buffer_len) {
             return Err(SceneError::Data {
                 path: path.to_path_buf(),
                 resource: label("buffer view", view.index(), view.name()),
                 message: format!(
-                    "bytes {}..{} lie outside buffer {} ({buffer_len} bytes)",
+                    "bytes {}..{} lie outside buffer {} (byteLength {buffer_len})",
                     view.offset(),
                     view.offset().saturating_add(view.length()),
                     view.buffer().index()
