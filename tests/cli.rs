@@ -47,29 +47,34 @@ fn assert_fails(o: &Output, needle: &str, out: &Path) {
     assert!(!out.exists(), "{} left behind", out.display());
 }
 
-#[test]
-fn renders_default_scene_with_png_and_stats() {
-    let dir = temp_dir("ok");
+/// Renders the default scene into `dir` (out.exr, out.png, stats.json) with
+/// the `extra` options; returns the process output and the three paths.
+fn render_default_scene(dir: &Path, extra: &[&str]) -> (Output, PathBuf, PathBuf, PathBuf) {
     let (exr, png, json) = (
         dir.join("out.exr"),
         dir.join("out.png"),
         dir.join("stats.json"),
     );
-    let o = radcache(&[
+    let scene = repo("scenes/cbox_glossy/cbox.gltf");
+    let mut args = vec![
         "render",
-        &repo("scenes/cbox_glossy/cbox.gltf"),
+        scene.as_str(),
         "-o",
         exr.to_str().unwrap(),
         "--png",
         png.to_str().unwrap(),
         "--stats-json",
         json.to_str().unwrap(),
-        "--spp",
-        "4",
-        "--width",
-        "64",
-        "--quiet",
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    (radcache(&args), exr, png, json)
+}
+
+#[test]
+fn renders_default_scene_with_png_and_stats() {
+    let dir = temp_dir("ok");
+    let (o, exr, png, json) =
+        render_default_scene(&dir, &["--spp", "4", "--width", "64", "--quiet"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let stats: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
@@ -96,25 +101,7 @@ fn renders_default_scene_with_png_and_stats() {
 #[test]
 fn render_ends_with_a_summary() {
     let dir = temp_dir("summary");
-    let (exr, png, json) = (
-        dir.join("out.exr"),
-        dir.join("out.png"),
-        dir.join("stats.json"),
-    );
-    let o = radcache(&[
-        "render",
-        &repo("scenes/cbox_glossy/cbox.gltf"),
-        "-o",
-        exr.to_str().unwrap(),
-        "--png",
-        png.to_str().unwrap(),
-        "--stats-json",
-        json.to_str().unwrap(),
-        "--spp",
-        "1",
-        "--width",
-        "16",
-    ]);
+    let (o, exr, png, json) = render_default_scene(&dir, &["--spp", "1", "--width", "16"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
     let lines: Vec<&str> = err.lines().collect();
