@@ -140,7 +140,6 @@ pub fn load_gltf(path: &Path, options: &LoadOptions) -> Result<SceneDescription,
 
     let mut loader = Loader {
         path,
-        folder,
         document: &document,
         buffers: &buffers,
         image_locations,
@@ -170,13 +169,12 @@ enum Location {
 /// Everything the loading stages share.
 struct Loader<'a> {
     path: &'a Path,
-    folder: PathBuf,
     document: &'a gltf::Document,
     buffers: &'a [gltf::buffer::Data],
     /// Per image: its URI's location, `None` for buffer-view images.
     image_locations: Vec<Option<Location>>,
     /// Decoded images, by glTF image index, filled on first use.
-    images: Vec<Option<gltf::image::Data>>,
+    images: Vec<Option<image::DynamicImage>>,
     /// (glTF texture index, sRGB?) → index into `scene.textures`.
     texture_ids: HashMap<(usize, bool), u32>,
     /// Index of the appended default material, once a primitive needs it.
@@ -766,7 +764,7 @@ impl Loader<'_> {
             message,
         };
         let decoded = self.decoded_image(&image, &resource)?;
-        let (width, height) = (decoded.width as usize, decoded.height as usize);
+        let (width, height) = (decoded.width() as usize, decoded.height() as usize);
         let texels = convert_texels(decoded, srgb).map_err(image_error)?;
         let sampler = texture.sampler();
         let wrap = |mode| match mode {
@@ -794,7 +792,7 @@ impl Loader<'_> {
         &mut self,
         image: &gltf::Image,
         resource: &str,
-    ) -> Result<&gltf::image::Data, SceneError> {
+    ) -> Result<&image::DynamicImage, SceneError> {
         let (index, path) = (image.index(), self.path);
         let image_error = |message: String| SceneError::Image {
             path: path.to_path_buf(),
@@ -821,22 +819,48 @@ impl Loader<'_> {
                 None => return Err(image_error("image index out of range".into())),
             }
             let location = self.image_locations.get(index).cloned().flatten();
-            let data =
-                gltf::image::Data::from_source(image.source(), Some(&self.folder), self.buffers)
-                    .map_err(|error| match (error, location) {
-                        (gltf::Error::Io(cause), Some(Location::File(file))) => {
-                            SceneError::ExternalFile {
-                                path: path.to_path_buf(),
-                                resource: resource.to_string(),
-                                file,
-                                cause,
-                            }
-                        }
-                        (error, _) => image_error(format!(
-                            "cannot decode: {}",
-                            error.to_string().replace('\n', " ")
-                        )),
-                    })?;
+            let json = &self.document.as_json().images[index];
+            let encoded: std::borrow::Cow<[u8]> = match (&json.buffer_view, location) {
+                (Some(view), _) => {
+                    let view = self
+                        .document
+                        .views()
+                        .nth(view.value())
+                        .ok_or_else(|| image_error("bufferView index out of range".into()))?;
+                    let buffer = &self.buffers[view.buffer().index()].0;
+                    // Views lie inside their buffers (`check_buffer_views`).
+                    std::borrow::Cow::Borrowed(
+                        &buffer[view.offset()..view.offset() + view.length()],
+                    )
+                }
+                (None, Some(Location::File(file))) => {
+                    let external = |cause| SceneError::ExternalFile {
+                        path: path.to_path_buf(),
+                        resource: resource.to_string(),
+                        file: file.clone(),
+                        cause,
+                    };
+                    let len = fs::metadata(&file).map_err(external)?.len();
+                    if len > MAX_IMAGE_FILE_BYTES {
+                        return Err(image_error(format!(
+                            "{} is {len} bytes, beyond the {MAX_IMAGE_FILE_BYTES}-byte limit",
+                            file.display()
+                        )));
+                    }
+                    std::borrow::Cow::Owned(fs::read(&file).map_err(external)?)
+                }
+                (None, _) => {
+                    let uri = json.uri.as_deref().unwrap_or("");
+                    let source = gltf::buffer::Source::Uri(uri);
+                    std::borrow::Cow::Owned(
+                        gltf::buffer::Data::from_source(source, None)
+                            .map_err(|e| image_error(format!("cannot decode its data: URI: {e}")))?
+                            .0,
+                    )
+                }
+            };
+            let mime = json.mime_type.as_ref().map(|m| m.0.as_str());
+            let data = decode_image(&encoded, mime).map_err(image_error)?;
             if let Some(slot) = self.images.get_mut(index) {
                 *slot = Some(data);
             }
@@ -1347,34 +1371,99 @@ fn read_attributes(
     })
 }
 
+/// Largest image file a glTF may name: beyond any texture radcache accepts
+/// (a [`MAX_TEXTURE_PIXELS`] texture of 16-bit RGBA, stored raw, is 512 MiB).
+pub const MAX_IMAGE_FILE_BYTES: u64 = 1 << 30;
+/// Longest texture side: the largest textures in use (16K) and GPUs' limit.
+pub const MAX_TEXTURE_SIDE: u32 = 16_384;
+/// Most texels in one texture: 8192², 1 GiB of f32 RGBA texels.
+pub const MAX_TEXTURE_PIXELS: u64 = 8192 * 8192;
+/// Most pixels a byte of encoded image can hold: deflate expands at most
+/// 1032:1 (RFC 1951, a 258-byte match in two bits) and a 1-bit PNG packs 8
+/// pixels per byte; baseline JPEG needs at least two bits per 8 × 8 block
+/// (256 pixels per byte), well inside. An image declaring more pixels than
+/// its bytes can encode is refused before its pixels are allocated.
+pub const MAX_PIXELS_PER_ENCODED_BYTE: u64 = 1032 * 8;
+
+/// Decode a PNG or JPEG (by MIME type, else by its signature), refusing
+/// before allocation a size beyond the ceilings above or beyond what
+/// `encoded` can hold.
+fn decode_image(encoded: &[u8], mime: Option<&str>) -> Result<image::DynamicImage, String> {
+    let format = match mime {
+        Some("image/png") => image::ImageFormat::Png,
+        Some("image/jpeg") => image::ImageFormat::Jpeg,
+        _ => image::guess_format(encoded)
+            .ok()
+            .filter(|f| matches!(f, image::ImageFormat::Png | image::ImageFormat::Jpeg))
+            .ok_or_else(|| "not a PNG or JPEG image".to_string())?,
+    };
+    let mut reader = image::ImageReader::with_format(std::io::Cursor::new(encoded), format);
+    let (width, height) = image::ImageReader::with_format(std::io::Cursor::new(encoded), format)
+        .into_dimensions()
+        .map_err(decode_error)?;
+    let pixels = width as u64 * height as u64;
+    let encodable = encoded.len() as u64 * MAX_PIXELS_PER_ENCODED_BYTE;
+    if width == 0 || height == 0 {
+        return Err(format!("unusable image size {width}×{height}"));
+    }
+    if width > MAX_TEXTURE_SIDE || height > MAX_TEXTURE_SIDE || pixels > MAX_TEXTURE_PIXELS {
+        return Err(format!(
+            "{width}×{height} pixels, beyond the {MAX_TEXTURE_SIDE}-pixel side and \
+             {MAX_TEXTURE_PIXELS}-pixel limits"
+        ));
+    }
+    if pixels > encodable {
+        return Err(format!(
+            "{width}×{height} pixels, more than {} bytes of {format:?} can encode",
+            encoded.len()
+        ));
+    }
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_TEXTURE_SIDE);
+    limits.max_image_height = Some(MAX_TEXTURE_SIDE);
+    // 16 bytes per pixel: the widest decoded format (32-bit float RGBA).
+    limits.max_alloc = Some(pixels * 16 + (1 << 20));
+    reader.limits(limits);
+    reader.decode().map_err(decode_error)
+}
+
+/// An image crate error as one line (some of its messages end in a newline).
+fn decode_error(error: image::ImageError) -> String {
+    format!(
+        "cannot decode: {}",
+        error.to_string().trim().replace('\n', " ")
+    )
+}
+
 /// Decoded image pixels to linear RGBA texels (sRGB colour channels decoded
 /// when `srgb`; alpha and float images stay as stored).
-fn convert_texels(image: &gltf::image::Data, srgb: bool) -> Result<Vec<Vec4>, String> {
-    use gltf::image::Format;
-    let (channels, bytes_per_channel) = match image.format {
-        Format::R8 => (1, 1),
-        Format::R8G8 => (2, 1),
-        Format::R8G8B8 => (3, 1),
-        Format::R8G8B8A8 => (4, 1),
-        Format::R16 => (1, 2),
-        Format::R16G16 => (2, 2),
-        Format::R16G16B16 => (3, 2),
-        Format::R16G16B16A16 => (4, 2),
-        Format::R32G32B32FLOAT => (3, 4),
-        Format::R32G32B32A32FLOAT => (4, 4),
+fn convert_texels(image: &image::DynamicImage, srgb: bool) -> Result<Vec<Vec4>, String> {
+    use image::ColorType;
+    let (channels, bytes_per_channel) = match image.color() {
+        ColorType::L8 => (1, 1),
+        ColorType::La8 => (2, 1),
+        ColorType::Rgb8 => (3, 1),
+        ColorType::Rgba8 => (4, 1),
+        ColorType::L16 => (1, 2),
+        ColorType::La16 => (2, 2),
+        ColorType::Rgb16 => (3, 2),
+        ColorType::Rgba16 => (4, 2),
+        ColorType::Rgb32F => (3, 4),
+        ColorType::Rgba32F => (4, 4),
+        other => return Err(format!("unsupported pixel format {other:?}")),
     };
-    let pixel_count = (image.width as usize)
-        .checked_mul(image.height as usize)
+    let (width, height) = (image.width(), image.height());
+    let pixel_count = (width as usize)
+        .checked_mul(height as usize)
         .filter(|&n| n > 0)
-        .ok_or_else(|| format!("unusable image size {}×{}", image.width, image.height))?;
+        .ok_or_else(|| format!("unusable image size {width}×{height}"))?;
     let pixel_bytes = channels * bytes_per_channel;
-    if pixel_count.checked_mul(pixel_bytes) != Some(image.pixels.len()) {
+    let pixels = image.as_bytes();
+    if pixel_count.checked_mul(pixel_bytes) != Some(pixels.len()) {
         return Err(format!(
-            "{} bytes of pixels for a {}×{} {:?} image",
-            image.pixels.len(),
-            image.width,
-            image.height,
-            image.format
+            "{} bytes of pixels for a {width}×{height} {:?} image",
+            pixels.len(),
+            image.color()
         ));
     }
     // Channel values in [0, 1] (floats as stored); the decoders give native-endian samples.
@@ -1395,8 +1484,7 @@ fn convert_texels(image: &gltf::image::Data, srgb: bool) -> Result<Vec<Vec4>, St
             _ => 0.0,
         }
     };
-    Ok(image
-        .pixels
+    Ok(pixels
         .chunks_exact(pixel_bytes)
         .map(|pixel| {
             let mut samples = pixel.chunks_exact(bytes_per_channel);

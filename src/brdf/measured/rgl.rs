@@ -200,7 +200,19 @@ fn parse_tensor_file(path: &Path, bytes: &[u8]) -> Result<Vec<Field>, MeasuredEr
     for index in 0..count {
         let what = format!("descriptor of field {index}");
         let name_len = r.u16(&what)? as usize;
-        let name = String::from_utf8_lossy(r.take(name_len, &what)?).into_owned();
+        let raw = r.take(name_len, &what)?;
+        // Names are identifiers (`theta_i`, `vndf`, ...): anything else is a
+        // corrupt descriptor, and would garble the error messages naming it.
+        if raw.len() > MAX_FIELD_NAME || !raw.iter().all(|b| b.is_ascii_graphic()) {
+            return Err(MeasuredError::Truncated {
+                path: path.to_path_buf(),
+                what: format!(
+                    "descriptor of field {index}: its {name_len}-byte name is not printable ASCII \
+                     of at most {MAX_FIELD_NAME} bytes (a corrupt field table)"
+                ),
+            });
+        }
+        let name = String::from_utf8_lossy(raw).into_owned();
         let what = format!("descriptor of field `{name}`");
         let ndim = r.u16(&what)?;
         let code = r.u8(&what)?;
@@ -552,6 +564,10 @@ pub struct RglBrdf {
     rgb: [Warp2D; 3],
 }
 
+/// Longest field name accepted in a tensor file (the format's own names
+/// have at most 11 bytes).
+const MAX_FIELD_NAME: usize = 64;
+
 impl RglBrdf {
     /// Reads an RGL `.bsdf` file (RGB version).
     ///
@@ -722,7 +738,8 @@ impl RglBrdf {
             Some(f) => {
                 let f = f / wi.z;
                 if f.is_finite() {
-                    f
+                    // A negative sample (a corrupt file) is no reflectance.
+                    f.max(Rgb::ZERO)
                 } else {
                     Rgb::ZERO
                 }
