@@ -1150,7 +1150,7 @@ mod tests {
     /// Models built here for [`declared_symmetries_equal_the_probes`]: each
     /// family, anisotropic parameters, and anisotropic parameters whose
     /// anisotropic lobe is zero (isotropic after all).
-    fn constructed_models() -> Vec<(String, AnyBrdf)> {
+    fn constructed_models(data: Option<&std::path::Path>) -> Vec<(String, AnyBrdf)> {
         use crate::brdf::{
             AshikhminShirley, BlinnPhong, CookTorrance, GgxPlastic, GltfPbr, Lafortune,
             LafortuneLobe, Ward,
@@ -1267,8 +1267,7 @@ mod tests {
                 .into(),
             ));
         }
-        let data = crate::brdf::library::resolve_data_dir(None);
-        if data.join("brdf/fits").is_dir() {
+        if data.is_some() {
             use crate::brdf::measured::{fits, merl, MerlBrdf};
             for name in ["gold-metallic-paint", "white-diffuse-bball"] {
                 models.push((format!("sgd {name}"), fits::sgd(name).unwrap().into()));
@@ -1289,31 +1288,26 @@ mod tests {
             let table = MerlBrdf::load(&path).unwrap().leak();
             std::fs::remove_dir_all(&dir).ok();
             models.push(("merl synthesised".into(), table.into()));
-        } else {
-            println!(
-                "note: no fits at {} (set RADCACHE_DATA): fits and MERL skipped",
-                data.display()
-            );
         }
         models
     }
 
-    /// The BRDFs of the library entries (`brdfs/*.toml`; measured ones when
-    /// their data are present) and of every material of the shipped scenes
-    /// (`scenes/`, the golden-image variant), at uv 0 and on a 32 × 32 uv
-    /// grid for textured materials, with the black and white base colours
-    /// a textured table takes.
-    fn library_and_scene_models() -> Vec<(String, AnyBrdf)> {
-        use crate::brdf::library::{resolve_data_dir, Library, LibraryError};
+    /// The BRDFs of the library entries (`brdfs/*.toml`; measured ones only
+    /// with the data folder `data`) and of every material of the shipped
+    /// scenes (`scenes/`, the golden-image variant; those reading the data
+    /// folder only with it), at uv 0 and on a 32 × 32 uv grid for textured
+    /// materials, with the black and white base colours a textured table takes.
+    fn library_and_scene_models(data: Option<&std::path::Path>) -> Vec<(String, AnyBrdf)> {
+        use crate::brdf::library::{test_data, Library, LibraryError};
         let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-        let data = resolve_data_dir(None);
-        let library = Library::open(&root.join("brdfs"), &data).unwrap();
+        let location = data.map_or_else(test_data::location, std::path::Path::to_path_buf);
+        let library = Library::open(&root.join("brdfs"), &location).unwrap();
         let mut models = Vec::new();
         for entry in library.entries() {
             match entry.brdf() {
                 Ok(b) => models.push((format!("library {}", entry.name()), b)),
-                Err(LibraryError::Data { data, .. }) if !data.exists() => {
-                    println!("note: {} skipped: no {}", entry.name(), data.display());
+                Err(LibraryError::Data { data: file, .. }) if data.is_none() && !file.exists() => {
+                    println!("note: {} skipped: no {}", entry.name(), file.display());
                 }
                 Err(e) => panic!("{}: {e}", entry.name()),
             }
@@ -1336,17 +1330,19 @@ mod tests {
         let options = crate::scene::SceneOptions {
             library: crate::scene::LibraryLocation {
                 brdfs: Some(root.join("brdfs")),
-                data: Some(data),
+                data: Some(location),
             },
             ..Default::default()
         };
         for path in scenes {
             let scene = match crate::scene::load(&path, &options, None) {
                 Ok(scene) => scene,
-                Err(e) => {
+                // Without the data folder, the scenes reading it do not load.
+                Err(e) if data.is_none() => {
                     println!("note: {} skipped: {e}", path.display());
                     continue;
                 }
+                Err(e) => panic!("{}: {e}", path.display()),
             };
             for m in &scene.materials {
                 let name = format!("{} {}", path.display(), m.name);
@@ -1382,8 +1378,12 @@ mod tests {
     /// comparison checks nothing).
     #[test]
     fn declared_symmetries_equal_the_probes() {
-        let mut models = constructed_models();
-        models.extend(library_and_scene_models());
+        // Without the data folder: the analytic models and scenes only.
+        let data = crate::brdf::library::test_data::data_dir(
+            "brdf::hsh_table::tests::declared_symmetries_equal_the_probes (measured models and scenes only)",
+        );
+        let mut models = constructed_models(data.as_deref());
+        models.extend(library_and_scene_models(data.as_deref()));
         let mut failures = Vec::new();
         let mut anisotropic = 0;
         for (name, brdf) in &models {

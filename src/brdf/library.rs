@@ -87,6 +87,15 @@ pub fn resolve_data_dir(explicit: Option<&Path>) -> PathBuf {
     }
 }
 
+/// The data folder for unit tests, with the integration tests' semantics: the
+/// very helper of `tests/support/data.rs` (`data_dir(what)` is `None`, after
+/// one loud `SKIPPED` line, only when the folder is absent and neither
+/// `RADCACHE_DATA` nor `CI` is set).
+#[cfg(test)]
+#[allow(dead_code)]
+#[path = "../../tests/support/data.rs"]
+pub(crate) mod test_data;
+
 /// A library, descriptor or data-file problem; every variant names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum LibraryError {

@@ -1,12 +1,13 @@
 //! Helpers shared by the integration tests (one folder, included by each
 //! test crate as `mod support;`): a deterministic random number generator,
-//! the chi-square goodness-of-fit harness ([`chi2`]) and small analytic
-//! scenes ([`scenes`]).
+//! the chi-square goodness-of-fit harness ([`chi2`]), small analytic
+//! scenes ([`scenes`]) and the third-party data folder ([`data`]).
 
 // Each test crate uses a subset of these helpers.
 #![allow(dead_code)]
 
 pub mod chi2;
+pub mod data;
 pub mod scenes;
 
 /// PCG32 (XSH-RR, 64-bit state; M. E. O'Neill, "PCG: A Family of Simple Fast
