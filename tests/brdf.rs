@@ -24,7 +24,9 @@
 //!    modified Phong, Ashikhmin–Shirley under rotation.
 //!
 //! Checks 1, 2 and 4 run on every case of [`all_cases`], the analytic models
-//! included (all three are reciprocal).
+//! included (all three are reciprocal). The measured cases read the
+//! third-party data folder (`tests/support/data.rs`): without it they are
+//! skipped, loudly, and the analytic ones still run.
 //!
 //! Every random number comes from a fixed-seed PCG32, so the outcome is
 //! deterministic. Every tolerance says where it comes from.
@@ -43,6 +45,7 @@ use rayon::prelude::*;
 use std::cmp::Ordering;
 use std::sync::OnceLock;
 use support::chi2::{sidak, Chi2Test, HemisphereGrid};
+use support::data::data_dir;
 use support::Pcg32;
 
 /// Outgoing polar angles of the sweep.
@@ -304,20 +307,16 @@ fn ashikhmin_shirley_cases() -> Vec<Case> {
 /// The measured sources of the data folder as [`AnyBrdf`] variants: the four
 /// RGL files, a MERL file synthesised from an SGD fit (no MERL file is in the
 /// data folder), and two SGD and two ABC fits. Loaded and leaked once per test
-/// process. Empty, with a printed note, when the data folder is absent; a
-/// present but unreadable file fails the test.
-fn measured_cases() -> Vec<Case> {
+/// process. Empty, after a `SKIPPED` line naming `test`, when the data folder
+/// is absent ([`support::data::data_dir`]); a missing or unreadable file fails
+/// the test.
+fn measured_cases(test: &str) -> Vec<Case> {
     static CASES: OnceLock<Vec<(String, AnyBrdf)>> = OnceLock::new();
+    let Some(dir) = data_dir(&format!("brdf::{test} (measured cases only)")) else {
+        return Vec::new();
+    };
     CASES
         .get_or_init(|| {
-            let dir = fits::data_dir();
-            if !dir.join("brdf/rgl").is_dir() || !dir.join("brdf/fits").is_dir() {
-                println!(
-                    "note: no BRDF data at {} (set RADCACHE_DATA): measured variants skipped",
-                    dir.display()
-                );
-                return Vec::new();
-            }
             let mut cases = Vec::new();
             for name in RGL_FILES {
                 let path = dir.join(format!("brdf/rgl/{name}.bsdf"));
@@ -384,9 +383,9 @@ fn analytic_cases() -> Vec<Case> {
     cases
 }
 
-fn all_cases() -> Vec<Case> {
+fn all_cases(test: &str) -> Vec<Case> {
     let mut cases = analytic_cases();
-    cases.extend(measured_cases());
+    cases.extend(measured_cases(test));
     cases
 }
 
@@ -429,7 +428,10 @@ fn sample_agrees_with_eval_and_pdf() {
     // D's slope amplifies to ≲ 1e-5 relative at α ≥ 0.05).
     const REL: f32 = 1e-4;
     let mut failures = Vec::new();
-    for (k, case) in all_cases().iter().enumerate() {
+    for (k, case) in all_cases("sample_agrees_with_eval_and_pdf")
+        .iter()
+        .enumerate()
+    {
         for &theta in &THETA_O_DEGREES {
             let wo = wo_at(theta);
             let mut rng = Pcg32::new(k as u64, theta as u64);
@@ -479,7 +481,10 @@ fn sample_agrees_with_eval_and_pdf() {
 #[test]
 fn pdf_is_positive_wherever_eval_is_and_models_are_one_sided() {
     let mut failures = Vec::new();
-    for (k, case) in all_cases().iter().enumerate() {
+    for (k, case) in all_cases("pdf_is_positive_wherever_eval_is_and_models_are_one_sided")
+        .iter()
+        .enumerate()
+    {
         let mut rng = Pcg32::new(100 + k as u64, 1);
         for i in 0..100_000 {
             let mut wo = random_direction(&mut rng);
@@ -589,7 +594,7 @@ struct Chi2Family {
 
 /// The chi-square table: every case of [`all_cases`] with `sample`, and the
 /// glTF cases also with `sample_remainder`.
-fn chi2_families() -> Vec<Chi2Family> {
+fn chi2_families(test: &str) -> Vec<Chi2Family> {
     let family = |cases: Vec<Case>, seed_base: u64| Chi2Family {
         cases,
         seed_base,
@@ -597,7 +602,7 @@ fn chi2_families() -> Vec<Chi2Family> {
         setup: SMOOTH,
         lossless: false,
     };
-    let (rgl, others): (Vec<Case>, Vec<Case>) = measured_cases()
+    let (rgl, others): (Vec<Case>, Vec<Case>) = measured_cases(test)
         .into_iter()
         .partition(|c| matches!(c.brdf, AnyBrdf::Rgl(_)));
     vec![
@@ -632,8 +637,8 @@ fn chi2_families() -> Vec<Chi2Family> {
 }
 
 /// Number of chi-square tests in this file (for the Šidák correction).
-fn chi2_test_count() -> usize {
-    chi2_families()
+fn chi2_test_count(families: &[Chi2Family]) -> usize {
+    families
         .iter()
         .map(|f| f.cases.len() * f.setup.thetas.len())
         .sum()
@@ -674,8 +679,8 @@ fn chi2_of_strategy(
 /// 1 − ∫ pdf. The tests run in parallel; their seeds fix the outcomes.
 #[test]
 fn chi_square_goodness_of_fit() {
-    let families = chi2_families();
-    let significance = sidak(FAMILY_SIGNIFICANCE, chi2_test_count());
+    let families = chi2_families("chi_square_goodness_of_fit");
+    let significance = sidak(FAMILY_SIGNIFICANCE, chi2_test_count(&families));
     let jobs: Vec<(&Chi2Family, usize, &Case, usize, f32)> = families
         .iter()
         .flat_map(|f| {
@@ -773,7 +778,8 @@ fn gltf_remainder_sample_agrees_with_eval_pdf_remainder() {
 /// pdf with the wrong lobe probability — each at the same corrected significance.
 #[test]
 fn chi2_harness_rejects_wrong_pdfs() {
-    let significance = sidak(FAMILY_SIGNIFICANCE, chi2_test_count());
+    let families = chi2_families("chi2_harness_rejects_wrong_pdfs");
+    let significance = sidak(FAMILY_SIGNIFICANCE, chi2_test_count(&families));
     let test = Chi2Test {
         grid: CHI2_GRID,
         samples: CHI2_SAMPLES,
@@ -1475,8 +1481,8 @@ fn furnace_ashikhmin_shirley() -> Vec<FurnaceRow> {
 /// ≲ 3 % (`tests/brdf_measured.rs`' estimate): tolerance 3 % + 6σ (6σ:
 /// cosine sampling of a peaked lobe has a heavy-tailed weight, so the
 /// standard error is itself noisy). Empty without the data folder.
-fn furnace_measured() -> Vec<FurnaceRow> {
-    measured_cases()
+fn furnace_measured(test: &str) -> Vec<FurnaceRow> {
+    measured_cases(test)
         .into_iter()
         .enumerate()
         .map(|(k, c)| FurnaceRow {
@@ -1500,7 +1506,7 @@ fn furnace_measured() -> Vec<FurnaceRow> {
 }
 
 /// The furnace table: every family above.
-fn furnace_rows() -> Vec<FurnaceRow> {
+fn furnace_rows(test: &str) -> Vec<FurnaceRow> {
     let mut rows = furnace_lambertian_conductor_gltf();
     rows.extend(furnace_phong_blinn_phong());
     rows.extend(furnace_ward());
@@ -1508,7 +1514,7 @@ fn furnace_rows() -> Vec<FurnaceRow> {
     rows.extend(furnace_plastic());
     rows.extend(furnace_lafortune());
     rows.extend(furnace_ashikhmin_shirley());
-    rows.extend(furnace_measured());
+    rows.extend(furnace_measured(test));
     rows
 }
 
@@ -1576,7 +1582,7 @@ fn measure(row: &FurnaceRow, t: usize) -> FurnaceMeasurement {
 /// forms and f64 references, and the BRDF's sampler estimates it.
 #[test]
 fn white_furnace() {
-    let rows = furnace_rows();
+    let rows = furnace_rows("white_furnace");
     let jobs: Vec<(usize, usize)> = rows
         .iter()
         .enumerate()
@@ -1679,7 +1685,7 @@ fn reciprocity() {
     // the swapped pair lands in the neighbouring bin (bins are ~1°, rounding
     // ~1e-7 rad): a mismatching fraction ≤ 1e-3 is allowed there.
     let mut failures = Vec::new();
-    for (k, case) in all_cases().iter().enumerate() {
+    for (k, case) in all_cases("reciprocity").iter().enumerate() {
         if matches!(case.brdf, AnyBrdf::Rgl(_)) {
             continue;
         }

@@ -4,9 +4,9 @@
 //! bindings reach the renderer; stale tables are refused and rebuilt; the
 //! `radcache brdf` commands end to end.
 //!
-//! Measured and fitted entries read their data from `$RADCACHE_DATA`
-//! (default `../shared/data`); when that file is absent they are skipped with
-//! a printed note.
+//! Measured and fitted entries read their data from the third-party data
+//! folder (`tests/support/data.rs`); without it they are skipped with one
+//! `SKIPPED` line per test (the analytic entries still run).
 
 mod support;
 
@@ -15,9 +15,7 @@ use std::process::{Command, Output};
 
 use glam::{Vec2, Vec3};
 use radcache::brdf::hsh_table::HshBrdfTable;
-use radcache::brdf::library::{
-    directional_albedo, resolve_data_dir, Library, LibraryError, Model, TableStatus,
-};
+use radcache::brdf::library::{directional_albedo, Library, LibraryError, Model, TableStatus};
 use radcache::brdf::AnyBrdf;
 use radcache::scene::{self, LibraryLocation, SceneOptions};
 
@@ -28,8 +26,10 @@ fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)
 }
 
+/// The data folder's path, present or not: the libraries opened with it in
+/// tests that read no data file (analytic entries only).
 fn data_dir() -> PathBuf {
-    resolve_data_dir(None)
+    support::data::location()
 }
 
 fn library() -> Library {
@@ -43,11 +43,19 @@ fn temp_dir(name: &str) -> PathBuf {
     d
 }
 
-/// The BRDF of an entry, or `None` (with a note) when its data file is absent.
-fn brdf_or_skip(entry: &radcache::brdf::library::Entry) -> Option<AnyBrdf> {
+/// Whether the data folder is there for the test `test` (else its measured
+/// entries skip, after one `SKIPPED` line).
+fn have_data(test: &str) -> bool {
+    support::data::data_dir(&format!("brdf_library::{test} (measured entries only)")).is_some()
+}
+
+/// The BRDF of an entry, or `None` (with a note) when its data file is absent
+/// and so is the data folder (`have_data` false); with the data folder, any
+/// error fails the test.
+fn brdf_or_skip(entry: &radcache::brdf::library::Entry, have_data: bool) -> Option<AnyBrdf> {
     match entry.brdf() {
         Ok(b) => Some(b),
-        Err(LibraryError::Data { data, problem, .. }) if !data.exists() => {
+        Err(LibraryError::Data { data, problem, .. }) if !have_data && !data.exists() => {
             println!(
                 "note: skipping {}: data file {} {problem}",
                 entry.name(),
@@ -93,11 +101,12 @@ fn every_model_name_parses_to_its_model() {
 
 #[test]
 fn every_entry_loads_conserves_energy_and_is_reciprocal() {
+    let have_data = have_data("every_entry_loads_conserves_energy_and_is_reciprocal");
     let library = library();
     assert!(library.entries().len() >= 14, "starter library too small");
     let mut checked = 0;
     for entry in library.entries() {
-        let Some(brdf) = brdf_or_skip(entry) else {
+        let Some(brdf) = brdf_or_skip(entry, have_data) else {
             continue;
         };
         assert_eq!(
@@ -160,11 +169,12 @@ fn every_entry_loads_conserves_energy_and_is_reciprocal() {
 /// `pdf` (chi-square through the shared harness of tests/common/chi2.rs).
 #[test]
 fn every_entry_samples_its_pdf() {
+    let have_data = have_data("every_entry_samples_its_pdf");
     let library = library();
     let entries: Vec<_> = library
         .entries()
         .iter()
-        .filter_map(|e| brdf_or_skip(e).map(|b| (e.name().to_string(), e.model(), b)))
+        .filter_map(|e| brdf_or_skip(e, have_data).map(|b| (e.name().to_string(), e.model(), b)))
         .collect();
     const THETA_O: [f64; 2] = [30.0, 65.0];
     let significance = sidak(0.01, entries.len() * THETA_O.len());

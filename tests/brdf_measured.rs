@@ -2,13 +2,13 @@
 //! reader against the four real files of the data folder, the SGD/ABC fit
 //! tables, and the MERL reader on a file synthesised from a fit.
 //!
-//! Data: `$RADCACHE_DATA`, else `<crate>/../shared/data`; the tests fail with
-//! a message naming the folder when the files are absent.
+//! Data: the third-party data folder (`tests/support/data.rs`); without it
+//! the tests reading it skip with one `SKIPPED` line, the others still run.
 
 mod support;
 
 use std::f64::consts::{FRAC_PI_2, PI};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use glam::{Vec2, Vec3};
 use radcache::brdf::measured::fits::{self, Abc, Sgd};
@@ -26,22 +26,17 @@ const RGL_FILES: [&str; 4] = [
     "satin_rosaline_rgb",
 ];
 
-fn data_dir() -> PathBuf {
-    let dir = fits::data_dir();
-    assert!(
-        dir.join("brdf/rgl").is_dir() && dir.join("brdf/fits").is_dir(),
-        "BRDF data not found at {}: set RADCACHE_DATA to the shared data folder",
-        dir.display()
-    );
-    dir
+/// The data folder for the test `test`, or `None` (it skips) when absent.
+fn data_dir(test: &str) -> Option<PathBuf> {
+    support::data::data_dir(&format!("brdf_measured::{test}"))
 }
 
-fn rgl_path(name: &str) -> PathBuf {
-    data_dir().join(format!("brdf/rgl/{name}.bsdf"))
+fn rgl_path(data: &Path, name: &str) -> PathBuf {
+    data.join(format!("brdf/rgl/{name}.bsdf"))
 }
 
-fn load_rgl(name: &str) -> RglBrdf {
-    let path = rgl_path(name);
+fn load_rgl(data: &Path, name: &str) -> RglBrdf {
+    let path = rgl_path(data, name);
     RglBrdf::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -119,8 +114,11 @@ fn lum(c: [f64; 3]) -> f64 {
 /// All four files parse, and f is finite and ≥ 0 over a (θo, θi, φ) sweep.
 #[test]
 fn rgl_files_parse_with_finite_nonnegative_values() {
+    let Some(data) = data_dir("rgl_files_parse_with_finite_nonnegative_values") else {
+        return;
+    };
     for name in RGL_FILES {
-        let brdf = load_rgl(name);
+        let brdf = load_rgl(&data, name);
         assert!(!brdf.description().is_empty(), "{name}: empty description");
         for to in (0..90).step_by(7) {
             for ti in (0..90).step_by(7) {
@@ -149,7 +147,10 @@ fn rgl_files_parse_with_finite_nonnegative_values() {
 /// and nearly constant over θo (a near-Lambertian material).
 #[test]
 fn rgl_paper_white_albedo_is_near_lambertian() {
-    let brdf = load_rgl("paper_white_rgb");
+    let Some(data) = data_dir("rgl_paper_white_albedo_is_near_lambertian") else {
+        return;
+    };
+    let brdf = load_rgl(&data, "paper_white_rgb");
     let mut albedos = Vec::new();
     for theta_o in [0.0, 15.0, 30.0, 45.0, 60.0, 70.0] {
         let wo = dir_deg(theta_o, 0.0);
@@ -182,8 +183,11 @@ fn rgl_paper_white_albedo_is_near_lambertian() {
 /// and the peak is over 5× the value 30° further from the normal.
 #[test]
 fn rgl_glossy_vinyls_peak_near_mirror() {
+    let Some(data) = data_dir("rgl_glossy_vinyls_peak_near_mirror") else {
+        return;
+    };
     for name in ["cc_ibiza_sunset_rgb", "satin_rosaline_rgb"] {
-        let brdf = load_rgl(name);
+        let brdf = load_rgl(&data, name);
         for theta_o in [20.0, 40.0] {
             let wo = dir_deg(theta_o, 0.0);
             // Plane of incidence: wi at azimuth 180° (mirror side), θi ∈ [0, 89°].
@@ -208,8 +212,11 @@ fn rgl_glossy_vinyls_peak_near_mirror() {
 /// 1; and the sampling estimate of the albedo matches the quadrature.
 #[test]
 fn rgl_sample_agrees_with_eval_and_pdf() {
+    let Some(data) = data_dir("rgl_sample_agrees_with_eval_and_pdf") else {
+        return;
+    };
     for name in RGL_FILES {
-        let brdf = load_rgl(name);
+        let brdf = load_rgl(&data, name);
         for theta_o in [10.0, 45.0, 70.0] {
             let wo = dir_deg(theta_o, 30.0);
             let mut rng = Pcg32::new(7, theta_o as u64);
@@ -257,6 +264,9 @@ fn rgl_sample_agrees_with_eval_and_pdf() {
 /// Chi-square goodness of fit of the luminance/VNDF sampler against its pdf.
 #[test]
 fn rgl_sampling_passes_chi_square() {
+    let Some(data) = data_dir("rgl_sampling_passes_chi_square") else {
+        return;
+    };
     // 16×32 bins keep ≥ 5 expected counts per bin at 2e5 samples except where
     // pooled; one θo per file (alternating 15°, 55°) keeps the test under ~15 s,
     // the pdf quadrature per bin being the cost.
@@ -272,7 +282,7 @@ fn rgl_sampling_passes_chi_square() {
     let significance = sidak(0.01, cases.len());
     let mut failures = Vec::new();
     for (k, &(name, theta_o)) in cases.iter().enumerate() {
-        let brdf = load_rgl(name);
+        let brdf = load_rgl(&data, name);
         let wo = dir_deg(theta_o, 10.0);
         let test = Chi2Test {
             grid: GRID,
@@ -301,7 +311,11 @@ fn rgl_sampling_passes_chi_square() {
 /// Malformed copies of a real file give the expected error, naming the file.
 #[test]
 fn rgl_malformed_files_give_errors_naming_the_file() {
-    let original = std::fs::read(rgl_path("paper_white_rgb")).expect("read paper_white_rgb.bsdf");
+    let Some(data) = data_dir("rgl_malformed_files_give_errors_naming_the_file") else {
+        return;
+    };
+    let original =
+        std::fs::read(rgl_path(&data, "paper_white_rgb")).expect("read paper_white_rgb.bsdf");
     let dir = temp_dir("rgl");
     // Byte offsets in paper_white_rgb.bsdf: the descriptor of field 0
     // (`version`) starts at 18; its dtype byte follows the 2-byte length, the
@@ -408,13 +422,13 @@ fn temp_dir(label: &str) -> PathBuf {
 /// A fitted model as a closure (SGD and ABC side by side).
 type Model = Box<dyn Fn(Vec3, Vec3) -> Rgb>;
 
-fn sgd_table() -> fits::FitTable<Sgd> {
-    fits::load_sgd_table(data_dir().join("brdf/fits/merl_sgd_bagher2012.csv"))
+fn sgd_table(data: &Path) -> fits::FitTable<Sgd> {
+    fits::load_sgd_table(data.join("brdf/fits/merl_sgd_bagher2012.csv"))
         .unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn abc_table() -> fits::FitTable<Abc> {
-    fits::load_abc_table(data_dir().join("brdf/fits/merl_abc_low2012.csv"))
+fn abc_table(data: &Path) -> fits::FitTable<Abc> {
+    fits::load_abc_table(data.join("brdf/fits/merl_abc_low2012.csv"))
         .unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -422,7 +436,10 @@ fn abc_table() -> fits::FitTable<Abc> {
 /// non-negative values over a sweep.
 #[test]
 fn fits_all_materials_parse_and_evaluate() {
-    let (sgd, abc) = (sgd_table(), abc_table());
+    let Some(data) = data_dir("fits_all_materials_parse_and_evaluate") else {
+        return;
+    };
+    let (sgd, abc) = (sgd_table(&data), abc_table(&data));
     assert_eq!(sgd.len(), 100);
     assert_eq!(abc.len(), 100);
     let mut names: Vec<&str> = sgd.names().collect();
@@ -455,7 +472,10 @@ fn fits_all_materials_parse_and_evaluate() {
 /// chrome-steel and specular-black-phenolic peaked at the mirror direction.
 #[test]
 fn fits_known_materials_have_expected_character() {
-    let (sgd, abc) = (sgd_table(), abc_table());
+    let Some(data) = data_dir("fits_known_materials_have_expected_character") else {
+        return;
+    };
+    let (sgd, abc) = (sgd_table(&data), abc_table(&data));
     let diffuse = ["white-diffuse-bball", "pink-felt"];
     let specular = [
         "gold-metallic-paint",
@@ -506,13 +526,16 @@ fn fits_known_materials_have_expected_character() {
 #[test]
 fn fits_malformed_csv_names_file_and_line() {
     let dir = temp_dir("csv");
-    let text = std::fs::read_to_string(data_dir().join("brdf/fits/merl_abc_low2012.csv")).unwrap();
-    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-    lines[3] = lines[3].replacen(",", ",abc,", 1);
-    let path = dir.join("bad.csv");
-    std::fs::write(&path, lines.join("\n")).unwrap();
-    let err = fits::load_abc_table(&path).unwrap_err().to_string();
-    assert!(err.contains(&format!("{}:4:", path.display())), "{err}");
+    // A real table with one bad line (the bad header below needs no data).
+    if let Some(data) = data_dir("fits_malformed_csv_names_file_and_line (the bad-line case)") {
+        let text = std::fs::read_to_string(data.join("brdf/fits/merl_abc_low2012.csv")).unwrap();
+        let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+        lines[3] = lines[3].replacen(",", ",abc,", 1);
+        let path = dir.join("bad.csv");
+        std::fs::write(&path, lines.join("\n")).unwrap();
+        let err = fits::load_abc_table(&path).unwrap_err().to_string();
+        assert!(err.contains(&format!("{}:4:", path.display())), "{err}");
+    }
     let header = dir.join("header.csv");
     std::fs::write(&header, "name,x\n").unwrap();
     let err = fits::load_abc_table(&header).unwrap_err().to_string();
@@ -531,6 +554,10 @@ fn fits_malformed_csv_names_file_and_line() {
 /// at bin-centre directions, and within the binning error at random ones.
 #[test]
 fn merl_synthesised_from_fit_reads_back() {
+    // `fits::sgd` reads the data folder's table.
+    if data_dir("merl_synthesised_from_fit_reads_back").is_none() {
+        return;
+    }
     const MERL_MEDIAN: f32 = 0.01;
     const MERL_P99: f32 = 0.10;
     let fit = fits::sgd("white-diffuse-bball").unwrap();
@@ -663,15 +690,18 @@ fn merl_malformed_files_give_errors_naming_the_file() {
 /// bit for bit); equality of the table variants is identity.
 #[test]
 fn measured_variants_match_their_types() {
+    let Some(data) = data_dir("measured_variants_match_their_types") else {
+        return;
+    };
     use radcache::brdf::AnyBrdf;
-    let rgl: &'static RglBrdf = load_rgl("satin_rosaline_rgb").leak();
-    let sgd = sgd_table().get("gold-metallic-paint").unwrap();
-    let abc = abc_table().get("gold-metallic-paint").unwrap();
+    let rgl: &'static RglBrdf = load_rgl(&data, "satin_rosaline_rgb").leak();
+    let sgd = sgd_table(&data).get("gold-metallic-paint").unwrap();
+    let abc = abc_table(&data).get("gold-metallic-paint").unwrap();
     let variants = [AnyBrdf::from(rgl), AnyBrdf::from(sgd), AnyBrdf::from(abc)];
     assert_eq!(variants[0], AnyBrdf::Rgl(rgl));
     assert_ne!(
         variants[0],
-        AnyBrdf::from(load_rgl("satin_rosaline_rgb").leak()),
+        AnyBrdf::from(load_rgl(&data, "satin_rosaline_rgb").leak()),
         "distinct loads are distinct tables"
     );
     let mut rng = Pcg32::new(21, 2);

@@ -1,5 +1,9 @@
 //! The binary end to end: a real render of the default scene, and bad command
 //! lines that must fail with a one-line error, a non-zero exit and no output file.
+//! The `--env` test renders a glTF sample of the third-party data folder
+//! (`tests/support/data.rs`) and skips, loudly, without it.
+
+mod support;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -122,6 +126,9 @@ fn render_ends_with_a_summary() {
 /// the scene replaces the default white environment, so background pixels read 0.25.
 #[test]
 fn environment_map_from_the_command_line() {
+    let Some(data) = support::data::data_dir("cli::environment_map_from_the_command_line") else {
+        return;
+    };
     let dir = temp_dir("env");
     let env = dir.join("sky.exr");
     let sky = radcache::image_io::Image {
@@ -130,9 +137,6 @@ fn environment_map_from_the_command_line() {
         pixels: vec![radcache::color::Rgb::splat(0.25); 128],
     };
     radcache::image_io::write_exr(&env, &sky).unwrap();
-    let data = std::env::var("RADCACHE_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data"));
     let box_glb = data.join("gltf/Box/glTF-Binary/Box.glb");
     assert!(
         box_glb.exists(),

@@ -1,7 +1,7 @@
 //! Integration tests of the glTF 2.0 loader (`radcache::scene::gltf`).
 //!
-//! 1. Real sample files from the data folder (`$RADCACHE_DATA`, else
-//!    `<manifest>/../shared/data`; the tests fail if neither exists). Expected
+//! 1. Real sample files from the third-party data folder
+//!    (`tests/support/data.rs`; without it these tests skip, loudly). Expected
 //!    values are read independently from each file's JSON with serde_json (and
 //!    PNG texels with the `png` crate), not from the loader.
 //! 2. The repository's default scene `scenes/cbox_glossy/cbox.gltf` against the
@@ -10,6 +10,8 @@
 //!    input must give an `Err` whose message names the file and the cause,
 //!    never a panic; degenerate triangles are dropped and counted; negative
 //!    scale keeps the outside the front face.
+
+mod support;
 
 use std::path::{Path, PathBuf};
 
@@ -21,22 +23,11 @@ use serde_json::{json, Value};
 
 // ------------------------------------------------------------------ helpers
 
-/// The shared data folder; panics (fails the test) with a clear message if absent.
-fn data_dir() -> PathBuf {
-    let dir = match std::env::var_os("RADCACHE_DATA") {
-        Some(dir) => PathBuf::from(dir),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data"),
-    };
-    assert!(
-        dir.join("gltf").is_dir(),
-        "glTF sample data not found at {}: set RADCACHE_DATA to the shared data folder (CI uses ../shared/data)",
-        dir.display()
-    );
-    dir
-}
-
-fn sample(relative: &str) -> PathBuf {
-    data_dir().join("gltf").join(relative)
+/// The sample file `gltf/<relative>` of the data folder for the test `test`,
+/// or `None` (the test skips) when the folder is absent.
+fn sample(test: &str, relative: &str) -> Option<PathBuf> {
+    support::data::data_dir(&format!("gltf_load::{test}"))
+        .map(|dir| dir.join("gltf").join(relative))
 }
 
 fn load(path: &Path) -> SceneDescription {
@@ -317,7 +308,9 @@ fn base64(bytes: &[u8]) -> String {
 /// Box.glb: 12 triangles under a −90° X rotation (Z-up to Y-up matrix), material "Red".
 #[test]
 fn sample_box_glb() {
-    let path = sample("Box/glTF-Binary/Box.glb");
+    let Some(path) = sample("sample_box_glb", "Box/glTF-Binary/Box.glb") else {
+        return;
+    };
     let json = read_json(&path);
     let scene = load(&path);
     assert_consistent(&scene);
@@ -358,7 +351,9 @@ fn sample_box_glb() {
 /// node rotation applied to +z (the square is CCW seen from +z).
 #[test]
 fn sample_cameras_gltf() {
-    let path = sample("Cameras/glTF/Cameras.gltf");
+    let Some(path) = sample("sample_cameras_gltf", "Cameras/glTF/Cameras.gltf") else {
+        return;
+    };
     let json = read_json(&path);
     let scene = load(&path);
     assert_consistent(&scene);
@@ -398,7 +393,9 @@ fn sample_cameras_gltf() {
 /// emissive (1, 1, 1) × KHR_materials_emissive_strength 100.
 #[test]
 fn sample_cornell_box_glb() {
-    let path = sample("CornellBox/CornellBox.glb");
+    let Some(path) = sample("sample_cornell_box_glb", "CornellBox/CornellBox.glb") else {
+        return;
+    };
     let json = read_json(&path);
     let scene = load(&path);
     assert_consistent(&scene);
@@ -454,7 +451,12 @@ fn sample_cornell_box_glb() {
 /// absent) for every material, read from the JSON; one baseColor texture.
 #[test]
 fn sample_emissive_strength_glb() {
-    let path = sample("EmissiveStrengthTest/glTF-Binary/EmissiveStrengthTest.glb");
+    let Some(path) = sample(
+        "sample_emissive_strength_glb",
+        "EmissiveStrengthTest/glTF-Binary/EmissiveStrengthTest.glb",
+    ) else {
+        return;
+    };
     let json = read_json(&path);
     let scene = load(&path);
     assert_consistent(&scene);
@@ -501,7 +503,12 @@ fn sample_emissive_strength_glb() {
 /// ‖e₁×e₂‖² ≤ 10⁻¹⁴‖e₁‖²‖e₂‖²).
 #[test]
 fn sample_metal_rough_spheres_glb() {
-    let path = sample("MetalRoughSpheresNoTextures/glTF-Binary/MetalRoughSpheresNoTextures.glb");
+    let Some(path) = sample(
+        "sample_metal_rough_spheres_glb",
+        "MetalRoughSpheresNoTextures/glTF-Binary/MetalRoughSpheresNoTextures.glb",
+    ) else {
+        return;
+    };
     let json = read_json(&path);
     let scene = load(&path);
     assert_consistent(&scene);
@@ -552,7 +559,12 @@ fn sample_metal_rough_spheres_glb() {
 /// values decoded to linear (alpha linear), checked against the `png` crate.
 #[test]
 fn sample_texture_transform_gltf() {
-    let path = sample("TextureTransformTest/glTF/TextureTransformTest.gltf");
+    let Some(path) = sample(
+        "sample_texture_transform_gltf",
+        "TextureTransformTest/glTF/TextureTransformTest.gltf",
+    ) else {
+        return;
+    };
     let json = read_json(&path);
     let scene = load(&path);
     assert_consistent(&scene);

@@ -13,6 +13,12 @@
 //!
 //! The renders at one thread and at three threads must hash like the golden
 //! two-thread render (same seed, same image, whatever the thread count).
+//!
+//! The scenes of [`DATA_SCENES`] read the third-party data folder
+//! (`tests/support/data.rs`): without it their cases are skipped, loudly, and
+//! the others still run.
+
+mod support;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -182,6 +188,13 @@ const CASES: &[(&str, &str, &[&str])] = &[
     ),
 ];
 
+/// Scenes reading the data folder (a `data:` glTF, measured library entries).
+const DATA_SCENES: &[&str] = &[
+    "scenes/metal_rough_spheres/scene.toml",
+    "scenes/measured_materials/measured_materials.gltf",
+    "scenes/measured_materials/scene.toml",
+];
+
 /// Cases also rendered at one and at three threads.
 const THREAD_CASES: &[&str] = &[
     "cbox-path",
@@ -193,15 +206,10 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn data_dir() -> PathBuf {
-    std::env::var_os("RADCACHE_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root().join("../shared/data"))
-}
-
-/// Renders one case at 48 px wide, 4 spp, seed 3 and returns the SHA-256 of
-/// its pixels' f32 bits (RGB, row-major, little-endian).
-fn render_hash(name: &str, scene: &str, extra: &[&str], threads: u32) -> String {
+/// Renders one case at 48 px wide, 4 spp, seed 3 with the data folder `data`
+/// and returns the SHA-256 of its pixels' f32 bits (RGB, row-major,
+/// little-endian).
+fn render_hash(name: &str, scene: &str, extra: &[&str], threads: u32, data: &Path) -> String {
     let out = std::env::temp_dir().join(format!(
         "radcache-golden-{}-{name}-t{threads}.exr",
         std::process::id()
@@ -215,7 +223,7 @@ fn render_hash(name: &str, scene: &str, extra: &[&str], threads: u32) -> String 
         .args(["--width", "48", "--spp", "4", "--seed", "3", "--quiet"])
         .args(["--threads", &threads.to_string()])
         .arg("--data")
-        .arg(data_dir())
+        .arg(data)
         .args(extra)
         .status()
         .expect("run radcache");
@@ -270,11 +278,24 @@ fn read_golden() -> BTreeMap<String, String> {
 
 #[test]
 fn every_scene_and_integrator_renders_its_golden_pixels() {
+    let data = support::data::data_dir(
+        "golden_images::every_scene_and_integrator_renders_its_golden_pixels (the metal_rough_spheres and measured_materials cases only)",
+    );
+    let bless = std::env::var_os("RADCACHE_BLESS_GOLDEN").is_some();
+    assert!(
+        data.is_some() || !bless,
+        "re-recording every case needs the data folder"
+    );
+    let data_path = data.clone().unwrap_or_else(support::data::location);
     let hashes: Vec<(String, String)> = CASES
         .iter()
-        .map(|(name, scene, extra)| (name.to_string(), render_hash(name, scene, extra, 2)))
+        .filter(|(_, scene, _)| data.is_some() || !DATA_SCENES.contains(scene))
+        .map(|(name, scene, extra)| {
+            let hash = render_hash(name, scene, extra, 2, &data_path);
+            (name.to_string(), hash)
+        })
         .collect();
-    if std::env::var_os("RADCACHE_BLESS_GOLDEN").is_some() {
+    if bless {
         let mut text = String::from(
             "# SHA-256 of the f32 pixels of tests/golden_images.rs' cases (48 px wide, 4 spp, seed 3).\n",
         );
@@ -301,7 +322,7 @@ fn every_scene_and_integrator_renders_its_golden_pixels() {
         let (_, scene, extra) = CASES.iter().find(|c| c.0 == *name).expect("case");
         for threads in [1, 3] {
             assert_eq!(
-                render_hash(name, scene, extra, threads),
+                render_hash(name, scene, extra, threads, &data_path),
                 golden[*name],
                 "{name} at {threads} thread(s) differs from the two-thread golden image"
             );

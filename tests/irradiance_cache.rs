@@ -1,11 +1,13 @@
 //! The irradiance cache: gradients against finite differences, convergence to
 //! the path tracer, determinism across thread counts, neighbour clamping.
+//! The Cornell box tests read the bevy Cornell box from the third-party data
+//! folder (`tests/support/data.rs`) and skip, loudly, without it.
 
 mod support;
 
 use support::scenes;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::{Quat, Vec3};
 use radcache::cache::hemisphere::{HemisphereQuery, Strata};
@@ -23,20 +25,17 @@ use radcache::settings::{CacheMetric, CacheSettings, RenderSettings};
 use radcache::stats::Counters;
 use radcache::transport::PathParams;
 
-fn data_dir() -> PathBuf {
-    std::env::var_os("RADCACHE_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data"))
-}
-
-fn cornell_box() -> Scene {
-    let path = data_dir().join("gltf/CornellBox/CornellBox.glb");
+/// The data folder's bevy Cornell box for the test `test`, or `None` (the
+/// test skips) when the data folder is absent.
+fn cornell_box(test: &str) -> Option<Scene> {
+    let data = support::data::data_dir(&format!("irradiance_cache::{test}"))?;
+    let path = data.join("gltf/CornellBox/CornellBox.glb");
     assert!(
         path.exists(),
         "{} not found: set RADCACHE_DATA to the shared data folder",
         path.display()
     );
-    radcache::scene::load(&path, &SceneOptions::default(), None).unwrap()
+    Some(radcache::scene::load(&path, &SceneOptions::default(), None).unwrap())
 }
 
 /// One-bounce gather (max depth 3: camera, gather ray, NEE at its hit) at p
@@ -149,7 +148,9 @@ fn ic_settings(width: usize, spp: u32, quality: f32) -> RenderSettings {
 /// is within 1 % of the reference (measured 0.1 %).
 #[test]
 fn converges_to_path_tracer_on_cornell_box() {
-    let scene = cornell_box();
+    let Some(scene) = cornell_box("converges_to_path_tracer_on_cornell_box") else {
+        return;
+    };
     let width = 64;
     let reference_settings = RenderSettings {
         width,
@@ -221,7 +222,9 @@ fn closed_sphere_furnace_matches_geometric_series() {
 /// Same seed, 1 and 2 threads: bit-identical EXR files and counters.
 #[test]
 fn same_seed_same_exr_for_any_thread_count() {
-    let scene = cornell_box();
+    let Some(scene) = cornell_box("same_seed_same_exr_for_any_thread_count") else {
+        return;
+    };
     let mut s = ic_settings(48, 4, 1.0);
     let camera = scene.camera(None, s.width, s.height).unwrap();
     let dir = std::env::temp_dir().join(format!("radcache-ic-{}", std::process::id()));
