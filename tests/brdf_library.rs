@@ -28,12 +28,12 @@ fn repo(path: &str) -> PathBuf {
 
 /// The data folder's path, present or not: the libraries opened with it in
 /// tests that read no data file (analytic entries only).
-fn data_dir() -> PathBuf {
+fn data_location() -> PathBuf {
     support::data::location()
 }
 
 fn library() -> Library {
-    Library::open(&repo("brdfs"), &data_dir()).expect("the repository's brdfs/ opens")
+    Library::open(&repo("brdfs"), &data_location()).expect("the repository's brdfs/ opens")
 }
 
 fn temp_dir(name: &str) -> PathBuf {
@@ -280,7 +280,7 @@ fn one_entry_library(test: &str, name: &str, text: &str) -> (PathBuf, PathBuf) {
 
 fn open_error(test: &str, name: &str, text: &str) -> (String, PathBuf) {
     let (dir, path) = one_entry_library(test, name, text);
-    match Library::open(&dir, &data_dir()) {
+    match Library::open(&dir, &data_location()) {
         Ok(_) => panic!("{test}: descriptor accepted:\n{text}"),
         Err(e) => (e.to_string(), path),
     }
@@ -292,7 +292,7 @@ const PHONG: &str = "name = \"p\"\nmodel = \"phong\"\nprovenance = \"test\"\nlic
 fn bad_descriptors_name_file_and_key() {
     // The valid base descriptor opens.
     let (dir, _) = one_entry_library("ok", "p", PHONG);
-    Library::open(&dir, &data_dir()).expect("valid descriptor");
+    Library::open(&dir, &data_location()).expect("valid descriptor");
     let cases: [(&str, String, &str); 9] = [
         (
             "unknown-key",
@@ -394,7 +394,7 @@ fn bad_data_files_name_descriptor_and_data_path() {
 #[test]
 fn stale_and_corrupt_tables_are_refused_and_rebuilt() {
     let (dir, path) = one_entry_library("stale", "p", PHONG);
-    let library = Library::open(&dir, &data_dir()).unwrap();
+    let library = Library::open(&dir, &data_location()).unwrap();
     let entry = library.entry("p").unwrap();
     // First use bakes and writes.
     let (table, status) = library.table(entry).unwrap();
@@ -405,7 +405,7 @@ fn stale_and_corrupt_tables_are_refused_and_rebuilt() {
     assert_eq!(*table, *again);
     // Changing the descriptor makes the baked table stale: refused, rebuilt.
     std::fs::write(&path, PHONG.replace("exponent = 10.0", "exponent = 12.0")).unwrap();
-    let library = Library::open(&dir, &data_dir()).unwrap();
+    let library = Library::open(&dir, &data_location()).unwrap();
     let entry = library.entry("p").unwrap();
     let refused = library.read_table(entry).unwrap_err().to_string();
     assert!(
@@ -437,7 +437,7 @@ fn bake_honours_band_overrides() {
         "p",
         &PHONG.replace("licence = \"test\"", "licence = \"test\"\nbands = 4"),
     );
-    let library = Library::open(&dir, &data_dir()).unwrap();
+    let library = Library::open(&dir, &data_location()).unwrap();
     let entry = library.entry("p").unwrap();
     assert_eq!(library.bake(entry, None).unwrap().bands, 4);
     let baked = library.bake(entry, Some(3)).unwrap();
@@ -462,7 +462,7 @@ fn options() -> SceneOptions {
     SceneOptions {
         library: LibraryLocation {
             brdfs: Some(repo("brdfs")),
-            data: Some(data_dir()),
+            data: Some(data_location()),
         },
         ..SceneOptions::default()
     }
