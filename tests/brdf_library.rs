@@ -4,9 +4,9 @@
 //! bindings reach the renderer; stale tables are refused and rebuilt; the
 //! `radcache brdf` commands end to end.
 //!
-//! Measured and fitted entries read their data from `$RADCACHE_DATA`
-//! (default `../shared/data`); when that file is absent they are skipped with
-//! a printed note.
+//! Measured and fitted entries read their data from the third-party data
+//! folder (`tests/support/data.rs`); without it they are skipped with one
+//! `SKIPPED` line per test (the analytic entries still run).
 
 mod support;
 
@@ -15,9 +15,7 @@ use std::process::{Command, Output};
 
 use glam::{Vec2, Vec3};
 use radcache::brdf::hsh_table::HshBrdfTable;
-use radcache::brdf::library::{
-    directional_albedo, resolve_data_dir, Library, LibraryError, Model, TableStatus,
-};
+use radcache::brdf::library::{directional_albedo, Library, LibraryError, Model, TableStatus};
 use radcache::brdf::AnyBrdf;
 use radcache::scene::{self, LibraryLocation, SceneOptions};
 
@@ -28,12 +26,14 @@ fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)
 }
 
-fn data_dir() -> PathBuf {
-    resolve_data_dir(None)
+/// The data folder's path, present or not: the libraries opened with it in
+/// tests that read no data file (analytic entries only).
+fn data_location() -> PathBuf {
+    support::data::location()
 }
 
 fn library() -> Library {
-    Library::open(&repo("brdfs"), &data_dir()).expect("the repository's brdfs/ opens")
+    Library::open(&repo("brdfs"), &data_location()).expect("the repository's brdfs/ opens")
 }
 
 fn temp_dir(name: &str) -> PathBuf {
@@ -43,11 +43,19 @@ fn temp_dir(name: &str) -> PathBuf {
     d
 }
 
-/// The BRDF of an entry, or `None` (with a note) when its data file is absent.
-fn brdf_or_skip(entry: &radcache::brdf::library::Entry) -> Option<AnyBrdf> {
+/// Whether the data folder is there for the test `test` (else its measured
+/// entries skip, after one `SKIPPED` line).
+fn have_data(test: &str) -> bool {
+    support::data::data_dir(&format!("brdf_library::{test} (measured entries only)")).is_some()
+}
+
+/// The BRDF of an entry, or `None` (with a note) when its data file is absent
+/// and so is the data folder (`have_data` false); with the data folder, any
+/// error fails the test.
+fn brdf_or_skip(entry: &radcache::brdf::library::Entry, have_data: bool) -> Option<AnyBrdf> {
     match entry.brdf() {
         Ok(b) => Some(b),
-        Err(LibraryError::Data { data, problem, .. }) if !data.exists() => {
+        Err(LibraryError::Data { data, problem, .. }) if !have_data && !data.exists() => {
             println!(
                 "note: skipping {}: data file {} {problem}",
                 entry.name(),
@@ -93,11 +101,12 @@ fn every_model_name_parses_to_its_model() {
 
 #[test]
 fn every_entry_loads_conserves_energy_and_is_reciprocal() {
+    let have_data = have_data("every_entry_loads_conserves_energy_and_is_reciprocal");
     let library = library();
     assert!(library.entries().len() >= 14, "starter library too small");
     let mut checked = 0;
     for entry in library.entries() {
-        let Some(brdf) = brdf_or_skip(entry) else {
+        let Some(brdf) = brdf_or_skip(entry, have_data) else {
             continue;
         };
         assert_eq!(
@@ -160,11 +169,12 @@ fn every_entry_loads_conserves_energy_and_is_reciprocal() {
 /// `pdf` (chi-square through the shared harness of tests/common/chi2.rs).
 #[test]
 fn every_entry_samples_its_pdf() {
+    let have_data = have_data("every_entry_samples_its_pdf");
     let library = library();
     let entries: Vec<_> = library
         .entries()
         .iter()
-        .filter_map(|e| brdf_or_skip(e).map(|b| (e.name().to_string(), e.model(), b)))
+        .filter_map(|e| brdf_or_skip(e, have_data).map(|b| (e.name().to_string(), e.model(), b)))
         .collect();
     const THETA_O: [f64; 2] = [30.0, 65.0];
     let significance = sidak(0.01, entries.len() * THETA_O.len());
@@ -270,7 +280,7 @@ fn one_entry_library(test: &str, name: &str, text: &str) -> (PathBuf, PathBuf) {
 
 fn open_error(test: &str, name: &str, text: &str) -> (String, PathBuf) {
     let (dir, path) = one_entry_library(test, name, text);
-    match Library::open(&dir, &data_dir()) {
+    match Library::open(&dir, &data_location()) {
         Ok(_) => panic!("{test}: descriptor accepted:\n{text}"),
         Err(e) => (e.to_string(), path),
     }
@@ -282,7 +292,7 @@ const PHONG: &str = "name = \"p\"\nmodel = \"phong\"\nprovenance = \"test\"\nlic
 fn bad_descriptors_name_file_and_key() {
     // The valid base descriptor opens.
     let (dir, _) = one_entry_library("ok", "p", PHONG);
-    Library::open(&dir, &data_dir()).expect("valid descriptor");
+    Library::open(&dir, &data_location()).expect("valid descriptor");
     let cases: [(&str, String, &str); 9] = [
         (
             "unknown-key",
@@ -384,7 +394,7 @@ fn bad_data_files_name_descriptor_and_data_path() {
 #[test]
 fn stale_and_corrupt_tables_are_refused_and_rebuilt() {
     let (dir, path) = one_entry_library("stale", "p", PHONG);
-    let library = Library::open(&dir, &data_dir()).unwrap();
+    let library = Library::open(&dir, &data_location()).unwrap();
     let entry = library.entry("p").unwrap();
     // First use bakes and writes.
     let (table, status) = library.table(entry).unwrap();
@@ -395,7 +405,7 @@ fn stale_and_corrupt_tables_are_refused_and_rebuilt() {
     assert_eq!(*table, *again);
     // Changing the descriptor makes the baked table stale: refused, rebuilt.
     std::fs::write(&path, PHONG.replace("exponent = 10.0", "exponent = 12.0")).unwrap();
-    let library = Library::open(&dir, &data_dir()).unwrap();
+    let library = Library::open(&dir, &data_location()).unwrap();
     let entry = library.entry("p").unwrap();
     let refused = library.read_table(entry).unwrap_err().to_string();
     assert!(
@@ -427,7 +437,7 @@ fn bake_honours_band_overrides() {
         "p",
         &PHONG.replace("licence = \"test\"", "licence = \"test\"\nbands = 4"),
     );
-    let library = Library::open(&dir, &data_dir()).unwrap();
+    let library = Library::open(&dir, &data_location()).unwrap();
     let entry = library.entry("p").unwrap();
     assert_eq!(library.bake(entry, None).unwrap().bands, 4);
     let baked = library.bake(entry, Some(3)).unwrap();
@@ -452,7 +462,7 @@ fn options() -> SceneOptions {
     SceneOptions {
         library: LibraryLocation {
             brdfs: Some(repo("brdfs")),
-            data: Some(data_dir()),
+            data: Some(data_location()),
         },
         ..SceneOptions::default()
     }
