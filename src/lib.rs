@@ -19,6 +19,7 @@ pub mod geometry;
 pub mod hsh;
 pub mod image_io;
 pub mod integrators;
+pub mod limits;
 pub mod math;
 pub mod render;
 pub mod scene;

@@ -722,10 +722,11 @@ impl HshBrdfTable {
         path: &Path,
         expected_source_hash: &[u8; 32],
     ) -> Result<HshBrdfTable, HshTableError> {
-        let bytes = std::fs::read(path).map_err(|source| HshTableError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let bytes = crate::limits::read_bounded(path, crate::limits::MAX_TABLE_FILE_BYTES)
+            .map_err(|source| HshTableError::Io {
+                path: path.to_path_buf(),
+                source,
+            })?;
         Self::from_bytes(path, &bytes, expected_source_hash)
     }
 

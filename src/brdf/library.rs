@@ -764,7 +764,7 @@ impl Entry {
         {
             return Ok(l);
         }
-        let bytes = match std::fs::read(&data) {
+        let bytes = match crate::limits::read_bounded(&data, crate::limits::MAX_MEASURED_FILE_BYTES) {
             Ok(b) => b,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                 return Err(self.data_error(
@@ -900,10 +900,12 @@ impl Library {
 
     /// Reads one descriptor file.
     pub fn read_entry(path: &Path, data_dir: &Path) -> Result<Entry, LibraryError> {
-        let bytes = std::fs::read(path).map_err(|source| LibraryError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let bytes = crate::limits::read_bounded(path, crate::limits::MAX_TEXT_FILE_BYTES).map_err(
+            |source| LibraryError::Io {
+                path: path.to_path_buf(),
+                source,
+            },
+        )?;
         let text = std::str::from_utf8(&bytes).map_err(|e| LibraryError::Descriptor {
             path: path.to_path_buf(),
             line: 0,

@@ -91,10 +91,12 @@ const DEGENERATE_SINE_SQUARED: f32 = 1e-14;
 /// panics on malformed input.
 pub fn load_gltf(path: &Path, options: &LoadOptions) -> Result<SceneDescription, SceneError> {
     // Read and parse; the GLB container is checked first so a truncated file says so.
-    let bytes = fs::read(path).map_err(|cause| SceneError::Read {
-        path: path.to_path_buf(),
-        cause,
-    })?;
+    let bytes = crate::limits::read_bounded(path, crate::limits::MAX_SCENE_FILE_BYTES).map_err(
+        |cause| SceneError::Read {
+            path: path.to_path_buf(),
+            cause,
+        },
+    )?;
     check_glb_container(path, &bytes)?;
     check_primitive_accessors(path, &bytes)?;
     let gltf::Gltf { document, blob } = parse_contained(path, &bytes)?;
@@ -438,11 +440,15 @@ fn load_buffers(
                     .0
             }
             Some(Location::File(file)) => {
-                fs::read(file).map_err(|cause| SceneError::ExternalFile {
-                    path: path.to_path_buf(),
-                    resource: resource.clone(),
-                    file: file.clone(),
-                    cause,
+                // Its first byteLength bytes: a longer file is never read whole.
+                let wanted = (buffer.length() as u64).min(crate::limits::MAX_SCENE_FILE_BYTES);
+                crate::limits::read_prefix(file, wanted).map_err(|cause| {
+                    SceneError::ExternalFile {
+                        path: path.to_path_buf(),
+                        resource: resource.clone(),
+                        file: file.clone(),
+                        cause,
+                    }
                 })?
             }
         };

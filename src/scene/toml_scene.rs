@@ -92,10 +92,12 @@ fn invalid(path: &Path, message: String) -> SceneError {
 
 /// Reads a render description; `data_dir` resolves `data:` glTF paths.
 pub fn read(path: &Path, data_dir: &Path) -> Result<RenderDescription, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|cause| SceneError::Read {
-        path: path.to_path_buf(),
-        cause,
-    })?;
+    let text = crate::limits::read_text_bounded(path, crate::limits::MAX_TEXT_FILE_BYTES).map_err(
+        |cause| SceneError::Read {
+            path: path.to_path_buf(),
+            cause,
+        },
+    )?;
     let file: SceneFile = toml::from_str(&text).map_err(|e| {
         let line = e.span().map_or(0, |s| {
             text.as_bytes()[..s.start.min(text.len())]

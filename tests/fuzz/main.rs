@@ -173,9 +173,8 @@ fn parent(all: &[Target]) -> i32 {
         );
         return 2;
     }
-    for skipped in targets::skipped_seeds() {
-        let _ = writeln!(std::io::stderr(), "SKIPPED fuzz seed {skipped}");
-    }
+    // One loud line when the data folder's seeds are left out.
+    let _ = targets::data_dir();
     let start = Instant::now();
     let queue = Mutex::new(chosen.to_vec());
     let reports = Mutex::new(Vec::new());
@@ -223,6 +222,8 @@ struct Report {
     clean: u64,
     refused: u64,
     regressions: u64,
+    /// Most memory one mutant used, bytes.
+    peak: u64,
     seconds: f64,
     failures: Vec<String>,
 }
@@ -230,12 +231,13 @@ struct Report {
 impl Report {
     fn line(&self) -> String {
         format!(
-            "fuzz {:<14} {:>6} mutants ({:>5} loaded, {:>5} refused), {} regression inputs, {:>5.1} s, {} failures",
+            "fuzz {:<14} {:>6} mutants ({:>5} loaded, {:>5} refused), {} regression inputs, peak {:>4.0} MB, {:>5.1} s, {} failures",
             self.name,
             self.mutants,
             self.clean,
             self.refused,
             self.regressions,
+            self.peak as f64 / 1e6,
             self.seconds,
             self.failures.len()
         )
@@ -286,6 +288,7 @@ fn run_target(target: &Target, first: u64, end: u64) -> Report {
         clean: 0,
         refused: 0,
         regressions,
+        peak: 0,
         seconds: 0.0,
         failures: Vec::new(),
     };
@@ -316,6 +319,7 @@ fn run_target(target: &Target, first: u64, end: u64) -> Report {
                 Some("clean") => report.clean += count(words.next()),
                 Some("refused") => report.refused += count(words.next()),
                 Some("mutants") => report.mutants += count(words.next()),
+                Some("peak") => report.peak = report.peak.max(count(words.next())),
                 _ => {}
             }
         }
@@ -422,7 +426,10 @@ fn child(spec: &str) -> i32 {
     }
     std::fs::write(
         dir.join("summary"),
-        format!("clean {clean}\nrefused {refused}\nmutants {mutants}\n"),
+        format!(
+            "clean {clean}\nrefused {refused}\nmutants {mutants}\npeak {}\n",
+            MAX_USED.load(Ordering::Relaxed)
+        ),
     )
     .expect("summary file");
     0
@@ -443,6 +450,8 @@ fn run_one(target: &Target, mutant: &targets::Mutant, work: &Path) -> Result<Out
     let result =
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| target.run(work, mutant)));
     LIMIT.store(usize::MAX, Ordering::Relaxed);
+    let used = PEAK.load(Ordering::Relaxed).saturating_sub(before);
+    MAX_USED.fetch_max(used, Ordering::Relaxed);
     MUTANT_START.store(0, Ordering::Relaxed);
     match result {
         Ok(outcome) => outcome,
@@ -456,6 +465,9 @@ fn run_one(target: &Target, mutant: &targets::Mutant, work: &Path) -> Result<Out
         }
     }
 }
+
+/// The most memory one mutant of this child used above its baseline.
+static MAX_USED: AtomicUsize = AtomicUsize::new(0);
 
 /// Location and message of the last panic (the hook runs before unwinding).
 static PANIC: Mutex<Option<String>> = Mutex::new(None);

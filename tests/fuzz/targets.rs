@@ -131,32 +131,17 @@ fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The data folder, when there is one (see `skipped_seeds`).
-fn data_dir() -> Option<PathBuf> {
-    match std::env::var_os("RADCACHE_DATA").filter(|v| !v.is_empty()) {
-        Some(dir) => {
-            let dir = PathBuf::from(dir);
-            assert!(
-                dir.is_dir(),
-                "RADCACHE_DATA={} is not a folder",
-                dir.display()
-            );
-            Some(dir)
-        }
-        None => {
-            let dir = repo().join("../shared/data");
-            if dir.is_dir() {
-                Some(dir)
-            } else {
-                assert!(
-                    std::env::var_os("CI").is_none(),
-                    "CI is set but the data folder {} is missing",
-                    dir.display()
-                );
-                None
-            }
-        }
-    }
+/// The data folder, when there is one (`support::data`: without it the
+/// seeds made from its files are skipped, loudly, unless `CI` or
+/// `RADCACHE_DATA` is set).
+pub fn data_dir() -> Option<PathBuf> {
+    static DIR: OnceLock<Option<PathBuf>> = OnceLock::new();
+    DIR.get_or_init(|| {
+        crate::support::data::data_dir(
+            "fuzz seeds from the data folder (glTF samples, RGL files, fit CSVs)",
+        )
+    })
+    .clone()
 }
 
 /// The data folder, or an empty folder standing for its absence.
@@ -166,15 +151,6 @@ fn data_dir_or_empty() -> PathBuf {
         std::fs::create_dir_all(&empty).expect("empty data folder");
         empty
     })
-}
-
-/// Seeds that need the data folder and were left out.
-pub fn skipped_seeds() -> Vec<String> {
-    if data_dir().is_some() {
-        Vec::new()
-    } else {
-        vec!["inputs from the data folder (glTF samples, RGL files, fit CSVs): not in the repository; run with RADCACHE_DATA=/path/to/shared/data".into()]
-    }
 }
 
 fn read(path: &Path) -> Vec<u8> {
@@ -866,30 +842,16 @@ impl Target {
                 Some(b) => check_model(|o, i| b.eval(o, i), |o, l, u| b.sample(o, l, u)),
                 None => Ok(Outcome::Refused),
             },
-            Entry::SgdCsv => match clean(work, fits::load_sgd_table(work.join("fit.csv")))? {
-                Some(table) => {
-                    for name in table.names().take(8) {
-                        let fit = table
-                            .get(name)
-                            .map_err(|e| format!("a listed name is missing: {e}"))?;
-                        check_brdf(&AnyBrdf::Sgd(fit))?;
-                    }
-                    Ok(Outcome::Loaded)
-                }
-                None => Ok(Outcome::Refused),
-            },
-            Entry::AbcCsv => match clean(work, fits::load_abc_table(work.join("fit.csv")))? {
-                Some(table) => {
-                    for name in table.names().take(8) {
-                        let fit = table
-                            .get(name)
-                            .map_err(|e| format!("a listed name is missing: {e}"))?;
-                        check_brdf(&AnyBrdf::Abc(fit))?;
-                    }
-                    Ok(Outcome::Loaded)
-                }
-                None => Ok(Outcome::Refused),
-            },
+            Entry::SgdCsv => check_fits(
+                work,
+                fits::load_sgd_table(work.join("fit.csv")),
+                AnyBrdf::Sgd,
+            ),
+            Entry::AbcCsv => check_fits(
+                work,
+                fits::load_abc_table(work.join("fit.csv")),
+                AnyBrdf::Abc,
+            ),
             Entry::Descriptor => {
                 let Some(library) = clean(work, Library::open(&work.join("brdfs"), &data))? else {
                     return Ok(Outcome::Refused);
@@ -1031,6 +993,24 @@ fn cli(
     }
     debug_assert!(outcome.is_none());
     Ok(Outcome::Refused)
+}
+
+/// A fit table's first materials, each built and checked.
+fn check_fits<T: Copy>(
+    work: &Path,
+    table: Result<fits::FitTable<T>, radcache::brdf::measured::MeasuredError>,
+    brdf: impl Fn(T) -> AnyBrdf,
+) -> Result<Outcome, String> {
+    let Some(table) = clean(work, table)? else {
+        return Ok(Outcome::Refused);
+    };
+    for name in table.names().take(8) {
+        let fit = table
+            .get(name)
+            .map_err(|e| format!("a listed name is missing: {e}"))?;
+        check_brdf(&brdf(fit))?;
+    }
+    Ok(Outcome::Loaded)
 }
 
 fn check_brdf(brdf: &AnyBrdf) -> Result<Outcome, String> {

@@ -138,10 +138,12 @@ pub fn add(library: &Library, file: &Path, name: Option<&str>) -> Result<Added, 
             String::new()
         }
     };
-    let bytes = std::fs::read(file).map_err(|source| LibraryError::Io {
-        path: file.to_path_buf(),
-        source,
-    })?;
+    let bytes = crate::limits::read_bounded(file, crate::limits::MAX_MEASURED_FILE_BYTES).map_err(
+        |source| LibraryError::Io {
+            path: file.to_path_buf(),
+            source,
+        },
+    )?;
     let (data, copied) = place_data(file, library.data_dir(), &bytes)?;
     let text = descriptor_text(
         &name,

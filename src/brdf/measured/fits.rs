@@ -428,7 +428,8 @@ fn read_csv<T>(
     name_columns: usize,
     build: impl Fn(&[f64]) -> T,
 ) -> Result<FitTable<T>, MeasuredError> {
-    let text = std::fs::read_to_string(path).map_err(|e| MeasuredError::io(path, e))?;
+    let text = crate::limits::read_text_bounded(path, crate::limits::MAX_TEXT_FILE_BYTES)
+        .map_err(|e| MeasuredError::io(path, e))?;
     let csv_error = |line: usize, message: String| MeasuredError::Csv {
         path: path.to_path_buf(),
         line,
@@ -463,11 +464,15 @@ fn read_csv<T>(
             .iter()
             .zip(&header[name_columns..])
             .map(|(c, h)| {
+                // Finite as the f32 the models store (1e39 parses as an f64).
                 c.parse::<f64>()
                     .ok()
-                    .filter(|v| v.is_finite())
+                    .filter(|v| (*v as f32).is_finite())
                     .ok_or_else(|| {
-                        csv_error(line, format!("column `{h}`: `{c}` is not a finite number"))
+                        csv_error(
+                            line,
+                            format!("column `{h}`: `{c}` is not a finite number in f32 range"),
+                        )
                     })
             })
             .collect::<Result<Vec<f64>, _>>()?;

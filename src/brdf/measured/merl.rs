@@ -124,7 +124,9 @@ impl MerlBrdf {
     /// than 90 × 90 × 180, truncated (or oversized) data.
     pub fn load(path: impl AsRef<Path>) -> Result<MerlBrdf, MeasuredError> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| MeasuredError::io(path, e))?;
+        // Every MERL file has the same size: refuse any other before reading it.
+        let bytes = crate::limits::read_bounded(path, FILE_SIZE as u64)
+            .map_err(|e| MeasuredError::io(path, e))?;
         MerlBrdf::from_bytes(path, &bytes)
     }
 

@@ -576,7 +576,8 @@ impl RglBrdf {
     /// field, wrong dtype or shape, anisotropic file.
     pub fn load(path: impl AsRef<Path>) -> Result<RglBrdf, MeasuredError> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| MeasuredError::io(path, e))?;
+        let bytes = crate::limits::read_bounded(path, crate::limits::MAX_MEASURED_FILE_BYTES)
+            .map_err(|e| MeasuredError::io(path, e))?;
         RglBrdf::from_bytes(path, &bytes)
     }
 
