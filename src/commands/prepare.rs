@@ -99,7 +99,20 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
             .and_then(|c| c.aspect_ratio)
             .filter(|a| a.is_finite() && *a > 0.0)
         {
-            settings.height = ((options.width as f32 / aspect).round() as usize).max(1);
+            // f32 as before (the same heights); an extreme ratio overflows to ∞.
+            let height = (options.width as f32 / aspect).round().max(1.0);
+            if height > settings::MAX_RESOLUTION as f32 {
+                return Err(Error::File {
+                    path: scene_path.to_path_buf(),
+                    message: format!(
+                        "the camera's aspectRatio {aspect} makes a {}-pixel-wide image {height} \
+                         pixels high, beyond the {}-pixel limit (give --height)",
+                        options.width,
+                        settings::MAX_RESOLUTION
+                    ),
+                });
+            }
+            settings.height = height as usize;
         }
         settings.validate().map_err(Error::Usage)?;
     }

@@ -19,7 +19,8 @@
 //!
 //! ```text
 //! cargo test --release --test fuzz                                   # bounded (CI)
-//! RADCACHE_FUZZ_MUTANTS=20000 cargo test --release --test fuzz       # longer run, per target
+//! RADCACHE_FUZZ_SCALE=20 cargo test --release --test fuzz            # 20× longer
+//! RADCACHE_FUZZ_MUTANTS=20000 cargo test --release --test fuzz       # per target
 //! RADCACHE_FUZZ_ONLY=glb RADCACHE_FUZZ_FIRST=5000 cargo test --release --test fuzz
 //! RADCACHE_FUZZ_REPLAY=glb:1234 cargo test --release --test fuzz     # one mutant, files kept
 //! ```
@@ -42,9 +43,9 @@ use std::time::{Duration, Instant};
 
 use targets::{Outcome, Target};
 
-/// Memory every mutant may use whatever its size: the renderer's fixed
-/// tables (HSH rotation and tilt tables, the BVH's and the film's buffers for
-/// a tiny render) and the readers' working sets, measured at ≈ 60 MB.
+/// Memory every mutant may use whatever its size: the readers' working sets
+/// and a tiny render's buffers. The largest clean peak of the bounded run is
+/// 162 MB (NormalTangentTest.glb, its textures as f32 texels).
 const BASE_BYTES: usize = 256 << 20;
 
 /// A mutant running longer than this hangs (the slowest clean mutant, a
@@ -120,14 +121,14 @@ static ALLOCATOR: Counting = Counting;
 
 // ------------------------------------------------------------------ driver
 
-/// Number of mutants per target in the bounded run (`RADCACHE_FUZZ_MUTANTS`
-/// overrides): sized so that the whole run stays under two minutes on two
-/// cores.
+/// Number of mutants of `target`: its bounded count (sized so that the
+/// whole run stays well under two minutes on two cores) times
+/// `RADCACHE_FUZZ_SCALE`, or `RADCACHE_FUZZ_MUTANTS` for every target.
 fn mutant_count(target: &Target) -> u64 {
     std::env::var("RADCACHE_FUZZ_MUTANTS")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(target.bounded_mutants)
+        .unwrap_or(target.bounded_mutants * env_u64("RADCACHE_FUZZ_SCALE", 1))
 }
 
 fn env_u64(name: &str, default: u64) -> u64 {
@@ -452,6 +453,9 @@ fn run_one(target: &Target, mutant: &targets::Mutant, work: &Path) -> Result<Out
     LIMIT.store(usize::MAX, Ordering::Relaxed);
     let used = PEAK.load(Ordering::Relaxed).saturating_sub(before);
     MAX_USED.fetch_max(used, Ordering::Relaxed);
+    if std::env::var_os("RADCACHE_FUZZ_VERBOSE").is_some() {
+        println!("used {used} bytes: {}", mutant.describe());
+    }
     MUTANT_START.store(0, Ordering::Relaxed);
     match result {
         Ok(outcome) => outcome,
