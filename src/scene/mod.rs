@@ -118,7 +118,16 @@ pub fn load(
         &gltf::LoadOptions {
             allow_external_uris: options.allow_external_uris,
         },
-    )?;
+    )
+    .map_err(|error| match error {
+        // A glTF file a render description names but that cannot be read:
+        // say which description names it.
+        SceneError::Read { path: gltf, cause } if render.is_some() => SceneError::Invalid {
+            path: path.to_path_buf(),
+            message: format!("`gltf` = {}: cannot read the file: {cause}", gltf.display()),
+        },
+        error => error,
+    })?;
     // Extra lights, then library bindings.
     let toml_environment = render
         .as_ref()

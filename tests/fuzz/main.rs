@@ -160,7 +160,7 @@ fn work_root() -> PathBuf {
 fn parent(all: &[Target]) -> i32 {
     let only = std::env::var("RADCACHE_FUZZ_ONLY").ok();
     let first = env_u64("RADCACHE_FUZZ_FIRST", 0);
-    let chosen: Vec<&Target> = all
+    let mut chosen: Vec<&Target> = all
         .iter()
         .filter(|t| {
             only.as_deref()
@@ -174,8 +174,21 @@ fn parent(all: &[Target]) -> i32 {
         );
         return 2;
     }
-    // One loud line when the data folder's seeds are left out.
-    let _ = targets::data_dir();
+    // One loud line when the data folder's seeds are left out, one more per
+    // target left without seeds.
+    if targets::data_dir().is_none() {
+        chosen.retain(|t| {
+            let keep = !t.has_no_seeds();
+            if !keep {
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "SKIPPED fuzz target {}: all its seeds are in the data folder",
+                    t.name
+                );
+            }
+            keep
+        });
+    }
     let start = Instant::now();
     let queue = Mutex::new(chosen.to_vec());
     let reports = Mutex::new(Vec::new());

@@ -256,6 +256,65 @@ fn pack_glb(gltf: &[u8], bin: &[u8]) -> Vec<u8> {
     mutate::build_glb(&serde_json::to_vec(&json).expect("JSON"), Some(bin))
 }
 
+/// Render descriptions: the repository's `measured_materials` (its entries'
+/// data is in the data folder) and one made here over `glossy_floor` with
+/// analytic library entries and every light type.
+fn scene_toml_seeds() -> Vec<Seed> {
+    let measured = folder_seed(
+        "measured_materials",
+        &repo().join("scenes/measured_materials"),
+        "scene.toml",
+        &[".png"],
+    )
+    .scene_first("scene.toml");
+    let floor = repo().join("scenes/glossy_floor");
+    let toml = r#"gltf = "glossy_floor.gltf"
+camera = 0
+
+[materials]
+"floor_glossy_metal" = "gold-ggx"
+"white" = "matte-white"
+"2" = "ward-aniso"
+
+[[lights]]
+type = "point"
+position = [0.0, 1.5, 0.0]
+intensity = [2.0, 2.0, 2.0]
+
+[[lights]]
+type = "directional"
+direction = [0.3, -1.0, 0.2]
+irradiance = [1.0, 1.0, 1.0]
+
+[[lights]]
+type = "quad"
+corner = [-0.5, 1.9, -0.5]
+edge_u = [1.0, 0.0, 0.0]
+edge_v = [0.0, 0.0, 1.0]
+radiance = [4.0, 4.0, 4.0]
+
+[[lights]]
+type = "environment"
+radiance = [0.1, 0.1, 0.1]
+"#;
+    let made = Seed {
+        label: "glossy_floor".into(),
+        files: vec![
+            ("scene.toml".into(), toml.as_bytes().to_vec()),
+            (
+                "glossy_floor.gltf".into(),
+                read(&floor.join("glossy_floor.gltf")),
+            ),
+            (
+                "glossy_floor.bin".into(),
+                read(&floor.join("glossy_floor.bin")),
+            ),
+        ],
+        mutated: 0,
+    };
+    vec![measured, made]
+}
+
 fn glb_seeds() -> Vec<Seed> {
     let mut seeds = Vec::new();
     for (stem, folder) in SCENES.iter().take(2) {
@@ -636,6 +695,14 @@ pub fn all() -> Vec<Target> {
         }),
         target("glb", Format::Glb, render, 64, 1000, glb_seeds),
         target(
+            "scene-toml",
+            Format::Toml,
+            render,
+            64,
+            800,
+            scene_toml_seeds,
+        ),
+        target(
             "png",
             Format::Png,
             render,
@@ -695,6 +762,11 @@ pub fn all() -> Vec<Target> {
 }
 
 impl Target {
+    /// True when every seed of the target is in the (absent) data folder.
+    pub fn has_no_seeds(&self) -> bool {
+        self.seeds().is_empty()
+    }
+
     fn seeds(&self) -> &[Seed] {
         self.seeds.get_or_init(self.make_seeds)
     }
@@ -809,6 +881,8 @@ impl Target {
                     path_string(&out),
                     "--data".into(),
                     path_string(&data),
+                    "--brdfs".into(),
+                    path_string(&repo().join("brdfs")),
                 ]);
                 if env {
                     args.extend(["--env".into(), path_string(&work.join("env.exr"))]);
