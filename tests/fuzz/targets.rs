@@ -687,8 +687,8 @@ pub fn all() -> Vec<Target> {
     };
     let render = Entry::Render { env: false };
     vec![
-        // Bounded mutant counts: ≈ 70 s on two cores in all (per-mutant
-        // times in docs/results.md).
+        // Bounded mutant counts: ≈ 45 s on two cores in all (each target's
+        // time is printed on its line; docs/results.md §3.5).
         target("gltf-json", Format::Json, render, 64, 1500, gltf_json_seeds),
         target("gltf-bin", Format::Buffer, render, 64, 800, || {
             scene_seeds(true)
