@@ -182,7 +182,15 @@ pub fn read_exr(path: &Path) -> Result<Image, ImageError> {
     };
 
     // Look at the headers first so that a missing channel gets a useful message.
-    let meta = MetaData::read_from_file(path, false).map_err(read_error)?;
+    // A panic inside the exr crate is an error naming the file (limits.rs).
+    let panicked = |message: String| {
+        read_error(exr::error::Error::Invalid(
+            format!("the exr crate panicked: {message}").into(),
+        ))
+    };
+    let meta = crate::limits::contain_panic(|| MetaData::read_from_file(path, false))
+        .map_err(panicked)?
+        .map_err(read_error)?;
     let has_rgb = meta.headers.iter().any(|header| {
         ["R", "G", "B"].iter().all(|name| {
             header
@@ -204,24 +212,27 @@ pub fn read_exr(path: &Path) -> Result<Image, ImageError> {
         });
     }
 
-    let exr_image = read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .specific_channels()
-        .required("R")
-        .required("G")
-        .required("B")
-        .collect_pixels(
-            |size: Vec2<usize>, _channels| Image::new(size.width(), size.height()),
-            |image: &mut Image, position: Vec2<usize>, (r, g, b): (f32, f32, f32)| {
-                let width = image.width;
-                image.pixels[position.y() * width + position.x()] = Rgb::new(r, g, b);
-            },
-        )
-        .first_valid_layer()
-        .all_attributes()
-        .from_file(path)
-        .map_err(read_error)?;
+    let exr_image = crate::limits::contain_panic(|| {
+        read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .specific_channels()
+            .required("R")
+            .required("G")
+            .required("B")
+            .collect_pixels(
+                |size: Vec2<usize>, _channels| Image::new(size.width(), size.height()),
+                |image: &mut Image, position: Vec2<usize>, (r, g, b): (f32, f32, f32)| {
+                    let width = image.width;
+                    image.pixels[position.y() * width + position.x()] = Rgb::new(r, g, b);
+                },
+            )
+            .first_valid_layer()
+            .all_attributes()
+            .from_file(path)
+    })
+    .map_err(panicked)?
+    .map_err(read_error)?;
     Ok(exr_image.layer_data.channel_data.pixels)
 }
 

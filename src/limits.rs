@@ -63,6 +63,21 @@ pub fn read_prefix(path: &Path, len: u64) -> std::io::Result<Vec<u8>> {
     Ok(bytes)
 }
 
+/// Runs a third-party parser, turning a panic inside it into `Err` with the
+/// panic's message: the one place radcache catches panics, at the calls into
+/// the gltf, image and exr crates' readers (a dependency's bug on a hostile
+/// file must still end in an error naming the file). Callers add the file.
+pub fn contain_panic<T>(call: impl FnOnce() -> T) -> Result<T, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(call)).map_err(|panic| {
+        panic
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| panic.downcast_ref::<&str>().copied())
+            .unwrap_or("no message")
+            .to_string()
+    })
+}
+
 /// [`read_bounded`] as UTF-8 text.
 pub fn read_text_bounded(path: &Path, ceiling: u64) -> std::io::Result<String> {
     String::from_utf8(read_bounded(path, ceiling)?)

@@ -210,19 +210,12 @@ fn parse_error(path: &Path, error: gltf::Error) -> SceneError {
 /// directly; [`check_primitive_accessors`] catches the known case first, with
 /// the field's name, and this is the backstop for the rest).
 fn parse_contained(path: &Path, bytes: &[u8]) -> Result<gltf::Gltf, SceneError> {
-    match std::panic::catch_unwind(|| gltf::Gltf::from_slice(bytes)) {
+    match crate::limits::contain_panic(|| gltf::Gltf::from_slice(bytes)) {
         Ok(parsed) => parsed.map_err(|error| parse_error(path, error)),
-        Err(panic) => {
-            let message = panic
-                .downcast_ref::<String>()
-                .map(String::as_str)
-                .or_else(|| panic.downcast_ref::<&str>().copied())
-                .unwrap_or("no message");
-            Err(SceneError::Parse {
-                path: path.to_path_buf(),
-                cause: format!("invalid glTF (the gltf crate's validation failed: {message})"),
-            })
-        }
+        Err(message) => Err(SceneError::Parse {
+            path: path.to_path_buf(),
+            cause: format!("invalid glTF (the gltf crate's validation failed: {message})"),
+        }),
     }
 }
 
@@ -1430,7 +1423,9 @@ fn decode_image(encoded: &[u8], mime: Option<&str>) -> Result<image::DynamicImag
     // 16 bytes per pixel: the widest decoded format (32-bit float RGBA).
     limits.max_alloc = Some(pixels * 16 + (1 << 20));
     reader.limits(limits);
-    reader.decode().map_err(decode_error)
+    crate::limits::contain_panic(|| reader.decode())
+        .map_err(|panic| format!("cannot decode (the image crate panicked: {panic})"))?
+        .map_err(decode_error)
 }
 
 /// An image crate error as one line (some of its messages end in a newline).

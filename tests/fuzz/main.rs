@@ -4,8 +4,8 @@
 //! here — are fed to the real entry points (the CLI's `render` and `compare`,
 //! the BRDF library, the measured-data readers). Each mutant must end in
 //! success or a clean error; it fails the run if it
-//! - panics (caught per mutant: nothing in the program itself catches panics
-//!   but the gltf crate's boundary, `scene::gltf::parse_contained`),
+//! - panics (caught per mutant; the program itself catches panics only at
+//!   its calls into the gltf, image and exr readers, `limits::contain_panic`),
 //! - aborts, or allocates more than [`BASE_BYTES`] plus the target's expansion
 //!   factor times the input's size (a counting global allocator refuses the
 //!   allocation, which aborts the child process),
