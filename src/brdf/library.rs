@@ -92,9 +92,9 @@ pub fn resolve_data_dir(explicit: Option<&Path>) -> PathBuf {
 /// one loud `SKIPPED` line, only when the folder is absent and neither
 /// `RADCACHE_DATA` nor `CI` is set).
 #[cfg(test)]
-#[allow(dead_code)]
+#[doc(hidden)]
 #[path = "../../tests/support/data.rs"]
-pub(crate) mod test_data;
+pub mod test_data;
 
 /// A library, descriptor or data-file problem; every variant names the file.
 #[derive(Debug, thiserror::Error)]
