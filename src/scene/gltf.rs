@@ -59,7 +59,6 @@
 //! primitives (an error, by the product's bad-input rule); orthographic cameras.
 
 use std::collections::HashMap;
-use std::fs;
 use std::path::{Component, Path, PathBuf};
 
 use glam::{Affine3A, Mat3, Mat4, Quat, Vec2, Vec3, Vec3A, Vec4};
@@ -826,11 +825,13 @@ impl Loader<'_> {
                         .views()
                         .nth(view.value())
                         .ok_or_else(|| image_error("bufferView index out of range".into()))?;
-                    let buffer = &self.buffers[view.buffer().index()].0;
                     // Views lie inside their buffers (`check_buffer_views`).
-                    std::borrow::Cow::Borrowed(
-                        &buffer[view.offset()..view.offset() + view.length()],
-                    )
+                    let bytes = self
+                        .buffers
+                        .get(view.buffer().index())
+                        .and_then(|b| b.0.get(view.offset()..view.offset() + view.length()))
+                        .ok_or_else(|| image_error("bufferView outside its buffer".into()))?;
+                    std::borrow::Cow::Borrowed(bytes)
                 }
                 (None, Some(Location::File(file))) => {
                     let external = |cause| SceneError::ExternalFile {
@@ -839,14 +840,10 @@ impl Loader<'_> {
                         file: file.clone(),
                         cause,
                     };
-                    let len = fs::metadata(&file).map_err(external)?.len();
-                    if len > MAX_IMAGE_FILE_BYTES {
-                        return Err(image_error(format!(
-                            "{} is {len} bytes, beyond the {MAX_IMAGE_FILE_BYTES}-byte limit",
-                            file.display()
-                        )));
-                    }
-                    std::borrow::Cow::Owned(fs::read(&file).map_err(external)?)
+                    std::borrow::Cow::Owned(
+                        crate::limits::read_bounded(&file, MAX_IMAGE_FILE_BYTES)
+                            .map_err(external)?,
+                    )
                 }
                 (None, _) => {
                     let uri = json.uri.as_deref().unwrap_or("");
