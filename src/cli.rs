@@ -47,9 +47,23 @@ pub enum Command {
     /// The BRDF library (brdfs/): list, show, add, bake and plot entries.
     #[command(subcommand)]
     Brdf(BrdfCommand),
+    /// Cache files: fill one without rendering, or show what one holds.
+    #[command(subcommand)]
+    Cache(CacheCommand),
     /// Path tracer at increasing spp and the cache integrators vs a reference:
     /// time, relMSE, RMSE, LDR-FLIP and the equal-error speed-up.
     Validate(ValidateArgs),
+    /// Join the EXRs of `render --crop` / `--tile` parts into the full image.
+    Assemble(AssembleArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct AssembleArgs {
+    /// Output EXR: the full image.
+    pub output: PathBuf,
+    /// The parts (EXRs of one image's windows, covering it exactly once).
+    #[arg(required = true, value_name = "PART.exr")]
+    pub parts: Vec<PathBuf>,
 }
 
 // ---------------------------------------------------------------- validate
@@ -252,12 +266,23 @@ pub struct RenderOptions {
     #[arg(long, value_name = "M", default_value_t = settings::DEFAULT_EMITTER_SAMPLES,
           value_parser = clap::value_parser!(u32).range(1..=settings::MAX_EMITTER_SAMPLES as i64))]
     pub emitter_samples: u32,
+    /// Scene time in seconds at which the glTF animations are evaluated (a still).
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    pub time: f32,
+    /// Which glTF animations play: a name, an index, or `all` (every animation at once).
+    #[arg(long, value_name = "NAME|INDEX|all", default_value = "all")]
+    pub animation: String,
     /// BRDF library and data folders: the global `--brdfs` / `--data`, filled in by `commands::run`.
     #[arg(skip)]
     pub library: crate::scene::LibraryLocation,
 }
 
-#[derive(Debug, Args)]
+#[derive(Debug, Args, Clone)]
 pub struct RenderArgs {
     /// Scene file (.gltf or .glb, or a .toml render description binding BRDF library entries).
     pub scene: PathBuf,
@@ -278,8 +303,101 @@ pub struct RenderArgs {
     /// Cache integrators: write the record-placement view (PNG): the image dimmed,
     /// each record's radius R (a circle) and centre coloured by overture pass
     /// (radiance cache: the records at camera hits; path tracer: no records).
-    #[arg(long, value_name = "OUT.png")]
+    #[arg(long, value_name = "OUT.png", conflicts_with_all = ["crop", "tile"])]
     pub debug_records: Option<PathBuf>,
+    /// Render frames FIRST to LAST (inclusive) of the glTF animations at t = frame / fps;
+    /// a run of `#` in the output names is the zero-padded frame number.
+    #[arg(long, value_name = "FIRST..LAST", conflicts_with_all = ["time", "cache_in", "cache_out"])]
+    pub frames: Option<String>,
+    /// Frames per second of --frames.
+    #[arg(long, value_name = "F", default_value_t = 24.0, requires = "frames")]
+    pub fps: f64,
+    /// Cache integrators with --frames: carry the cache from frame to frame while the
+    /// scene (everything but the camera) is unchanged — each frame only adds records
+    /// where its view lacks coverage; a frame whose scene moved starts a fresh cache.
+    #[arg(long, value_name = "on|off", default_value = "on", value_parser = parse_on_off,
+          action = clap::ArgAction::Set)]
+    pub temporal: bool,
+    /// Set by the sequence for its frames: `--cache-in` may be missing (the first
+    /// frame) or made for another scene (geometry moved): then a fresh cache.
+    #[arg(skip)]
+    pub carry_cache: bool,
+    /// Render only pixels x in [X0, X1), y in [Y0, Y1); each keeps its value in
+    /// the full render, and the EXR's data window is the crop (`radcache assemble`).
+    #[arg(long, value_name = "X0,Y0,X1,Y1")]
+    pub crop: Option<String>,
+    /// Render the I-th of N bands of rows: rows [floor((I-1)·H/N), floor(I·H/N)).
+    #[arg(long, value_name = "I/N", conflicts_with = "crop")]
+    pub tile: Option<String>,
+    /// Cache integrators: start from this cache file (`radcache cache fill`, or
+    /// an earlier render's --cache-out); records are added only where it lacks
+    /// coverage for this view. Refused if made for another scene or settings.
+    #[arg(long, value_name = "FILE.rcache")]
+    pub cache_in: Option<PathBuf>,
+    /// Cache integrators: write the cache after the render (with --cache-in: the union).
+    #[arg(long, value_name = "FILE.rcache")]
+    pub cache_out: Option<PathBuf>,
+    /// No progress bar, notes or summary on stderr (warnings still print).
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// `radcache cache …`.
+#[derive(Debug, Subcommand)]
+pub enum CacheCommand {
+    /// Run only the filling passes of a cache integrator (band pilot, overture,
+    /// vertex-sample pilot) and write the cache file; `radcache render
+    /// --cache-in` then renders from it, in one process or as tiles on many.
+    Fill(Box<CacheFillArgs>),
+    /// Merge the part files of one distributed overture pass (`cache fill
+    /// --share I/N`, all N of them) into the file the pass started from, as one
+    /// process would have: records appended in tile order, then neighbour-clamped.
+    Merge {
+        /// The file the pass started from.
+        base: PathBuf,
+        /// The N part files (any order).
+        #[arg(required = true)]
+        parts: Vec<PathBuf>,
+        /// The merged cache file.
+        #[arg(short, long, value_name = "FILE.rcache")]
+        output: PathBuf,
+    },
+    /// What a cache file holds: format version, scene hash, records per depth
+    /// and band count, memory, the settings and views it was made with.
+    Info {
+        /// The cache file.
+        file: PathBuf,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Debug, Args)]
+pub struct CacheFillArgs {
+    /// Scene file (.gltf, .glb or a .toml render description).
+    pub scene: PathBuf,
+    /// The cache file to write.
+    #[arg(short, long, value_name = "FILE.rcache")]
+    pub output: PathBuf,
+    /// Continue from this cache file instead of starting empty: its unfinished
+    /// fill of this view, or its records when extending them for another view.
+    #[arg(long, value_name = "FILE.rcache")]
+    pub cache_in: Option<PathBuf>,
+    /// Run at most K further overture passes (0: only the band pilot); the file
+    /// then records the unfinished fill.
+    #[arg(long, value_name = "K", conflicts_with = "share")]
+    pub passes: Option<usize>,
+    /// Distributed filling: run the next overture pass over the I-th of N runs of
+    /// its 16×16 tiles only, and write those records as a part file for
+    /// `radcache cache merge` (needs --cache-in).
+    #[arg(long, value_name = "I/N")]
+    pub share: Option<String>,
+    #[command(flatten)]
+    pub options: RenderOptions,
+    /// Write fill statistics as JSON.
+    #[arg(long, value_name = "STATS.json")]
+    pub stats_json: Option<PathBuf>,
     /// No progress bar, notes or summary on stderr (warnings still print).
     #[arg(short, long)]
     pub quiet: bool,
@@ -295,8 +413,13 @@ pub struct CompareArgs {
     #[arg(long)]
     pub json: bool,
     /// Write the per-pixel LDR-FLIP error as a heat map (PNG, FLIP's magma colour map).
-    #[arg(long, value_name = "OUT.png")]
+    #[arg(long, value_name = "OUT.png", conflicts_with = "frames")]
     pub heatmap: Option<PathBuf>,
+    /// Compare sequences: TEST and REFERENCE name frames by a run of `#`; prints
+    /// each frame's relMSE, and the flicker (frame-to-frame change the reference
+    /// lacks) at full resolution and over 8 × 8 blocks.
+    #[arg(long, value_name = "FIRST..LAST")]
+    pub frames: Option<String>,
 }
 
 #[derive(Debug, Args)]

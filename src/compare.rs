@@ -69,6 +69,8 @@ pub enum CompareError {
         ref_width: usize,
         ref_height: usize,
     },
+    #[error("{test} test frames for {reference} reference frames")]
+    FrameCount { test: usize, reference: usize },
     #[error("cannot compare empty ({width}×{height}) images")]
     Empty { width: usize, height: usize },
     #[error("{which} image: {pixels} pixels in the buffer of a {width}×{height} image")]
@@ -102,6 +104,64 @@ impl FlipMap {
             nv_flip::FlipImageFloat::with_data(self.width as u32, self.height as u32, &self.errors);
         map.apply_color_lut(&nv_flip::magma_lut()).to_vec()
     }
+}
+
+/// Temporal flicker of a test sequence against its reference sequence (issue
+/// 23): mean over frames t ≥ 1, pixels and channels of
+/// ((I_t − I_{t−1}) − (R_t − R_{t−1}))² / (R_t² + 0.01) — the frame-to-frame
+/// change the reference does not have, relative as relMSE is. With `box` > 1
+/// every frame is first averaged over `box` × `box` pixel blocks
+/// ([`Image::downsample`]): the low-frequency flicker a viewer sees. Fewer
+/// than two frames have no flicker (0).
+pub fn flicker(
+    tests: &[Image],
+    references: &[Image],
+    box_size: usize,
+) -> Result<f64, CompareError> {
+    if tests.len() != references.len() {
+        return Err(CompareError::FrameCount {
+            test: tests.len(),
+            reference: references.len(),
+        });
+    }
+    for (t, r) in tests.iter().zip(references) {
+        check_pair(t, r)?;
+    }
+    let prepare = |frames: &[Image]| -> Vec<Image> {
+        frames
+            .iter()
+            .map(|f| {
+                if box_size > 1 {
+                    f.downsample(box_size)
+                } else {
+                    f.clone()
+                }
+            })
+            .collect()
+    };
+    let (tests, references) = (prepare(tests), prepare(references));
+    let (mut sum, mut count) = (0.0f64, 0usize);
+    for k in 1..tests.len() {
+        let pixels = tests[k]
+            .pixels
+            .iter()
+            .zip(&tests[k - 1].pixels)
+            .zip(references[k].pixels.iter().zip(&references[k - 1].pixels));
+        for ((t1, t0), (r1, r0)) in pixels {
+            for c in 0..3 {
+                let (t1, t0, r1, r0) = (
+                    f64::from(t1[c]),
+                    f64::from(t0[c]),
+                    f64::from(r1[c]),
+                    f64::from(r0[c]),
+                );
+                let d = (t1 - t0) - (r1 - r0);
+                sum += d * d / (r1 * r1 + RELMSE_EPSILON);
+                count += 1;
+            }
+        }
+    }
+    Ok(if count == 0 { 0.0 } else { sum / count as f64 })
 }
 
 /// Compare `test` against `reference`: RMSE, relMSE, mean luminances and LDR-FLIP.
@@ -246,4 +306,30 @@ fn check_pair(test: &Image, reference: &Image) -> Result<(), CompareError> {
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod flicker_tests {
+    use super::*;
+    use crate::color::Rgb;
+
+    /// A test sequence that changes as its reference does has no flicker; one
+    /// whose frame 1 is off by δ everywhere has δ² / (r² + 0.01) per change
+    /// (two changes of three frames: frames 0→1 and 1→2).
+    #[test]
+    fn flicker_counts_only_changes_the_reference_lacks() {
+        let image = |v: f32| Image::from_fn(16, 16, |_, _| Rgb::splat(v));
+        let refs = [image(0.5), image(0.6), image(0.7)];
+        let same = [image(0.5), image(0.6), image(0.7)];
+        assert_eq!(flicker(&same, &refs, 1).unwrap(), 0.0);
+        let off = [image(0.5), image(0.65), image(0.7)];
+        // Changes vs the reference: +0.05 (at r = 0.6), −0.05 (at r = 0.7).
+        let expected = (0.0025 / (0.36 + 0.01) + 0.0025 / (0.49 + 0.01)) / 2.0;
+        let got = flicker(&off, &refs, 1).unwrap();
+        assert!((got - expected).abs() < 1e-6, "{got} vs {expected}");
+        // A constant offset over 8 × 8 blocks is the same after block averaging.
+        let low = flicker(&off, &refs, 8).unwrap();
+        assert!((low - expected).abs() < 1e-6, "{low} vs {expected}");
+        assert!(flicker(&off[..2], &refs, 1).is_err());
+    }
 }

@@ -13,6 +13,8 @@ pub enum Error {
     Scene(#[from] SceneError),
     #[error(transparent)]
     Image(#[from] ImageError),
+    #[error(transparent)]
+    Cache(#[from] crate::cache::file::CacheFileError),
     /// A bad option value or combination.
     #[error("{0}")]
     Usage(String),

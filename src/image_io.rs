@@ -173,7 +173,65 @@ impl Image {
 
 /// Read the first layer of an EXR file that has R, G and B channels (f16, f32 or
 /// u32 samples, converted to f32). Alpha and other channels are ignored.
+///
+/// The image returned holds the layer's data window only: for a file whose
+/// data window is not its display window (a `--crop` or `--tile` render) that
+/// is the window's pixels, not the full image; [`read_exr_window`] also tells
+/// where the window lies.
 pub fn read_exr(path: &Path) -> Result<Image, ImageError> {
+    Ok(read_rgb_layer(path)?.0)
+}
+
+/// An EXR layer's pixels and where they lie in the file's display window.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExrWindow {
+    /// The data window's pixels.
+    pub image: Image,
+    /// Top-left pixel of the data window, relative to the display window's.
+    pub origin: (usize, usize),
+    /// Size (width, height) of the display window.
+    pub display_size: (usize, usize),
+}
+
+/// [`read_exr`], also returning the data window's place in the display
+/// window. Refuses a data window that reaches outside the display window.
+pub fn read_exr_window(path: &Path) -> Result<ExrWindow, ImageError> {
+    let (image, display, data) = read_rgb_layer(path)?;
+    // In i64: the i32 positions and sizes cannot overflow there.
+    let (dx, dy) = (
+        i64::from(data.0) - i64::from(display.position.x()),
+        i64::from(data.1) - i64::from(display.position.y()),
+    );
+    let (dw, dh) = (display.size.width(), display.size.height());
+    let inside = dx >= 0
+        && dy >= 0
+        && dx + image.width as i64 <= dw as i64
+        && dy + image.height as i64 <= dh as i64;
+    if !inside {
+        return Err(ImageError::InvalidSize {
+            path: path.to_path_buf(),
+            message: format!(
+                "the {}×{} data window at ({}, {}) reaches outside the {dw}×{dh} display window at ({}, {})",
+                image.width,
+                image.height,
+                data.0,
+                data.1,
+                display.position.x(),
+                display.position.y()
+            ),
+        });
+    }
+    Ok(ExrWindow {
+        image,
+        origin: (dx as usize, dy as usize),
+        display_size: (dw, dh),
+    })
+}
+
+/// The first RGB layer's pixels, the display window and the layer's position.
+fn read_rgb_layer(
+    path: &Path,
+) -> Result<(Image, exr::meta::attribute::IntegerBounds, (i32, i32)), ImageError> {
     use exr::prelude::{read, MetaData, ReadChannels, ReadLayers, ReadSpecificChannel, Text, Vec2};
 
     let read_error = |source| ImageError::ReadExr {
@@ -233,7 +291,13 @@ pub fn read_exr(path: &Path) -> Result<Image, ImageError> {
     })
     .map_err(panicked)?
     .map_err(read_error)?;
-    Ok(exr_image.layer_data.channel_data.pixels)
+    let display = exr_image.attributes.display_window;
+    let data = exr_image.layer_data.attributes.layer_position;
+    Ok((
+        exr_image.layer_data.channel_data.pixels,
+        display,
+        (data.x(), data.y()),
+    ))
 }
 
 /// Largest EXR layer radcache reads (environment maps, `compare` inputs):
@@ -297,20 +361,47 @@ fn check_exr_size(path: &Path, meta: &exr::meta::MetaData) -> Result<(), ImageEr
 /// Write `image` as a linear f32 RGB EXR (ZIP compression), atomically. Refuses
 /// images with NaN or infinite samples.
 pub fn write_exr(path: &Path, image: &Image) -> Result<(), ImageError> {
-    use exr::prelude::{Encoding, Layer, LayerAttributes, SpecificChannels, Vec2, WritableImage};
+    write_exr_window(path, image, (0, 0), (image.width, image.height))
+}
+
+/// [`write_exr`] of a window of a larger image: `image` holds the pixels whose
+/// top-left one is `origin` of a `full_size` (width, height) image; the file's
+/// data window is that window and its display window the full image (a full
+/// image writes exactly the bytes of [`write_exr`]). Refuses a window that
+/// does not lie inside the full image.
+pub fn write_exr_window(
+    path: &Path,
+    image: &Image,
+    origin: (usize, usize),
+    full_size: (usize, usize),
+) -> Result<(), ImageError> {
+    use exr::prelude::{
+        Encoding, ImageAttributes, IntegerBounds, Layer, LayerAttributes, SpecificChannels, Vec2,
+        WritableImage,
+    };
 
     image.check_size(path)?;
+    let invalid = |message: String| ImageError::InvalidSize {
+        path: path.to_path_buf(),
+        message,
+    };
     if image.width == 0 || image.height == 0 {
-        return Err(ImageError::InvalidSize {
-            path: path.to_path_buf(),
-            message: "EXR needs at least one pixel".into(),
-        });
+        return Err(invalid("EXR needs at least one pixel".into()));
+    }
+    let fits = |o: usize, n: usize, full: usize| {
+        o.checked_add(n).is_some_and(|end| end <= full) && i32::try_from(full).is_ok()
+    };
+    if !fits(origin.0, image.width, full_size.0) || !fits(origin.1, image.height, full_size.1) {
+        return Err(invalid(format!(
+            "a {}×{} window at ({}, {}) does not fit a {}×{} image",
+            image.width, image.height, origin.0, origin.1, full_size.0, full_size.1
+        )));
     }
     if let Some((x, y, value)) = image.first_non_finite() {
         return Err(ImageError::NonFinite {
             path: path.to_path_buf(),
-            x,
-            y,
+            x: origin.0 + x,
+            y: origin.1 + y,
             value,
         });
     }
@@ -319,13 +410,19 @@ pub fn write_exr(path: &Path, image: &Image) -> Result<(), ImageError> {
         let p = image.pixels[position.y() * image.width + position.x()];
         (p.x, p.y, p.z)
     });
+    // Both fit i32: they are at most the full size, checked above.
+    let position = Vec2(origin.0 as i32, origin.1 as i32);
     let layer = Layer::new(
         (image.width, image.height),
-        LayerAttributes::default(),
+        LayerAttributes {
+            layer_position: position,
+            ..LayerAttributes::default()
+        },
         Encoding::SMALL_LOSSLESS,
         channels,
     );
-    let exr_image = exr::image::Image::from_layer(layer);
+    let display = IntegerBounds::new(Vec2(0, 0), Vec2(full_size.0, full_size.1));
+    let exr_image = exr::image::Image::new(ImageAttributes::new(display), layer);
     atomic_write(path, |writer| {
         exr_image.write().to_buffered(writer).map_err(|e| match e {
             exr::error::Error::Io(io_error) => io_error,

@@ -21,6 +21,9 @@
 //! emitter thinner than a pixel between centres is missed and just keeps
 //! the plain estimate). `--emitter-samples 1` turns it off.
 //!
+//! The pre-pass of a cropped render covers the crop grown by one pixel, so
+//! a pixel on the crop's border decides as in the whole image's render.
+//!
 //! The environment is not treated so: its silhouettes (every object's
 //! outline against the sky) cover many pixels at a contrast that is rarely
 //! high, so the extra rays cost more than they remove (`metal_rough_spheres`,
@@ -40,7 +43,7 @@ use crate::image_io::Image;
 use crate::math::Sampler;
 use crate::scene::camera::PerspectiveCamera;
 use crate::scene::Scene;
-use crate::settings::{RenderSettings, TILE_SIZE};
+use crate::settings::{PixelWindow, RenderSettings, TILE_SIZE};
 use crate::stats::Counters;
 use crate::transport::primary_surface_emission;
 
@@ -57,10 +60,13 @@ pub const DOMAIN_EMITTER_EDGE: u32 = 0x6564_6765;
 
 /// What a render returns.
 pub struct RenderOutput {
-    /// Mean radiance per pixel.
+    /// Mean radiance per pixel of [`RenderOutput::window`].
     pub image: Image,
     /// Variance of each pixel's mean.
     pub variance: Image,
+    /// The pixels rendered, in full-image coordinates: the crop, else the
+    /// whole image. `image` pixel (x, y) is full-image pixel (x0 + x, y0 + y).
+    pub window: PixelWindow,
     pub counters: Counters,
     /// Wall-clock seconds of the render loop (excludes loading and BVH build).
     pub seconds: f64,
@@ -75,7 +81,9 @@ struct Tile {
     y1: usize,
 }
 
-/// Render with integrator `I` (monomorphic).
+/// Render with integrator `I` (monomorphic): the pixels of
+/// `settings.window()` (a crop outside the image is clipped to it), each as
+/// in the whole image's render.
 pub fn render<I: Integrator>(
     scene: &Scene,
     camera: &PerspectiveCamera,
@@ -84,13 +92,19 @@ pub fn render<I: Integrator>(
     show_progress: bool,
 ) -> RenderOutput {
     let (w, h) = (settings.width, settings.height);
-    let tiles: Vec<Tile> = (0..h.div_ceil(TILE_SIZE))
+    let full = PixelWindow::full(w, h);
+    let window = settings
+        .window()
+        .intersect(&full)
+        .unwrap_or(PixelWindow::full(0, 0));
+    // The whole image's tile grid, clipped to the window.
+    let tiles: Vec<Tile> = (window.y0 / TILE_SIZE..window.y1.div_ceil(TILE_SIZE))
         .flat_map(|ty| {
-            (0..w.div_ceil(TILE_SIZE)).map(move |tx| Tile {
-                x0: tx * TILE_SIZE,
-                y0: ty * TILE_SIZE,
-                x1: ((tx + 1) * TILE_SIZE).min(w),
-                y1: ((ty + 1) * TILE_SIZE).min(h),
+            (window.x0 / TILE_SIZE..window.x1.div_ceil(TILE_SIZE)).map(move |tx| Tile {
+                x0: (tx * TILE_SIZE).max(window.x0),
+                y0: (ty * TILE_SIZE).max(window.y0),
+                x1: ((tx + 1) * TILE_SIZE).min(window.x1),
+                y1: ((ty + 1) * TILE_SIZE).min(window.y1),
             })
         })
         .collect();
@@ -106,11 +120,13 @@ pub fn render<I: Integrator>(
         ProgressBar::hidden()
     };
 
+    // Indexed like the window's pixels.
     let edges = if settings.emitter_samples > 1 {
-        emitter_edge_pixels(scene, camera, w, h)
+        emitter_edge_pixels_in(scene, camera, w, h, window)
     } else {
         Vec::new()
     };
+    let ww = window.width();
     let m = settings.emitter_samples;
     let render_tile = |tile: &Tile| -> (Vec<(Rgb, Rgb)>, Counters) {
         let mut counters = Counters::default();
@@ -126,7 +142,8 @@ pub fn render<I: Integrator>(
                     counters.camera_rays += 1;
                     counters.samples += 1;
                     let mut l = integrator.li(scene, ray, &mut sampler, &mut counters);
-                    if edges.get(pixel_index as usize).copied().unwrap_or(false) {
+                    let local = (y - window.y0) * ww + (x - window.x0);
+                    if edges.get(local).copied().unwrap_or(false) {
                         // Control variate at an emitter edge (module doc).
                         let mut mean = Rgb::ZERO;
                         for k in 0..m {
@@ -167,23 +184,16 @@ pub fn render<I: Integrator>(
     let seconds = start.elapsed().as_secs_f64();
     progress.finish_and_clear();
 
-    let mut image = Image {
-        width: w,
-        height: h,
-        pixels: vec![Rgb::ZERO; w * h],
-    };
-    let mut variance = Image {
-        width: w,
-        height: h,
-        pixels: vec![Rgb::ZERO; w * h],
-    };
+    let mut image = Image::new(ww, window.height());
+    let mut variance = Image::new(ww, window.height());
     let mut counters = Counters::default();
     for (tile, (pixels, c)) in tiles.iter().zip(results.iter()) {
         counters.merge(c);
         let mut k = 0;
         for y in tile.y0..tile.y1 {
             for x in tile.x0..tile.x1 {
-                (image.pixels[y * w + x], variance.pixels[y * w + x]) = pixels[k];
+                let local = (y - window.y0) * ww + (x - window.x0);
+                (image.pixels[local], variance.pixels[local]) = pixels[k];
                 k += 1;
             }
         }
@@ -191,6 +201,7 @@ pub fn render<I: Integrator>(
     RenderOutput {
         image,
         variance,
+        window,
         counters,
         seconds,
         threads,
@@ -206,24 +217,43 @@ pub fn emitter_edge_pixels(
     w: usize,
     h: usize,
 ) -> Vec<bool> {
-    let sees: Vec<bool> = (0..w * h)
+    emitter_edge_pixels_in(scene, camera, w, h, PixelWindow::full(w, h))
+}
+
+/// [`emitter_edge_pixels`] of the pixels of `window` (row-major over the
+/// window, which must lie in the `w` × `h` image): the same decisions as the
+/// whole image's, from the centre rays of the window grown by one pixel.
+pub fn emitter_edge_pixels_in(
+    scene: &Scene,
+    camera: &PerspectiveCamera,
+    w: usize,
+    h: usize,
+    window: PixelWindow,
+) -> Vec<bool> {
+    let g = window.grown(1, w, h);
+    let gw = g.width();
+    let sees: Vec<bool> = (0..gw * g.height())
         .into_par_iter()
         .map(|i| {
-            let p = Vec2::new((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);
+            let (x, y) = (g.x0 + i % gw, g.y0 + i / gw);
+            let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
             primary_surface_emission(scene, &camera.generate_ray(p)).max_element() > 0.0
         })
         .collect();
-    (0..w * h)
-        .map(|i| {
-            let (x, y) = (i % w, i / w);
+    let mut edges = Vec::with_capacity(window.width() * window.height());
+    for y in window.y0..window.y1 {
+        for x in window.x0..window.x1 {
             let (mut any, mut all) = (false, true);
+            // The neighbourhood clipped to the image, which `g` holds.
             for yy in y.saturating_sub(1)..(y + 2).min(h) {
                 for xx in x.saturating_sub(1)..(x + 2).min(w) {
-                    any |= sees[yy * w + xx];
-                    all &= sees[yy * w + xx];
+                    let s = sees[(yy - g.y0) * gw + (xx - g.x0)];
+                    any |= s;
+                    all &= s;
                 }
             }
-            any && !all
-        })
-        .collect()
+            edges.push(any && !all);
+        }
+    }
+    edges
 }

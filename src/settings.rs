@@ -260,6 +260,9 @@ pub struct RenderSettings {
     /// Camera rays per pixel sample estimating the directly seen emission at
     /// pixels on an emitter's edge (`render.rs`, "Emitter edges"); 1: off.
     pub emitter_samples: u32,
+    /// Render only these pixels (None: the whole image); each pixel keeps the
+    /// value it has in the whole image's render.
+    pub crop: Option<PixelWindow>,
 }
 
 impl Default for RenderSettings {
@@ -276,6 +279,7 @@ impl Default for RenderSettings {
             cache: CacheSettings::default(),
             radiance: RadianceSettings::default(),
             emitter_samples: DEFAULT_EMITTER_SAMPLES,
+            crop: None,
         }
     }
 }
@@ -362,7 +366,145 @@ impl RenderSettings {
         if c.overture_spacings.is_empty() || c.overture_spacings.contains(&0) {
             return Err("cache overture spacings must be non-empty and >= 1".to_string());
         }
+        if let Some(crop) = &self.crop {
+            crop.check_inside(self.width, self.height)?;
+        }
         Ok(())
+    }
+
+    /// The pixels a render covers: the crop, else the whole image.
+    pub fn window(&self) -> PixelWindow {
+        self.crop
+            .unwrap_or_else(|| PixelWindow::full(self.width, self.height))
+    }
+}
+
+/// A rectangle of pixels: x in [x0, x1), y in [y0, y1) of the full image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PixelWindow {
+    pub x0: usize,
+    pub y0: usize,
+    pub x1: usize,
+    pub y1: usize,
+}
+
+impl PixelWindow {
+    /// The whole `width` × `height` image.
+    pub fn full(width: usize, height: usize) -> PixelWindow {
+        PixelWindow {
+            x0: 0,
+            y0: 0,
+            x1: width,
+            y1: height,
+        }
+    }
+
+    /// Columns covered (0 if empty).
+    pub fn width(&self) -> usize {
+        self.x1.saturating_sub(self.x0)
+    }
+
+    /// Rows covered (0 if empty).
+    pub fn height(&self) -> usize {
+        self.y1.saturating_sub(self.y0)
+    }
+
+    /// Whether pixel (x, y) lies in the window.
+    pub fn contains(&self, x: usize, y: usize) -> bool {
+        (self.x0..self.x1).contains(&x) && (self.y0..self.y1).contains(&y)
+    }
+
+    /// The common pixels of two windows, if any.
+    pub fn intersect(&self, other: &PixelWindow) -> Option<PixelWindow> {
+        let w = PixelWindow {
+            x0: self.x0.max(other.x0),
+            y0: self.y0.max(other.y0),
+            x1: self.x1.min(other.x1),
+            y1: self.y1.min(other.y1),
+        };
+        (w.x0 < w.x1 && w.y0 < w.y1).then_some(w)
+    }
+
+    /// This window grown by `n` pixels on every side, clipped to a
+    /// `width` × `height` image.
+    pub fn grown(&self, n: usize, width: usize, height: usize) -> PixelWindow {
+        PixelWindow {
+            x0: self.x0.saturating_sub(n),
+            y0: self.y0.saturating_sub(n),
+            x1: self.x1.saturating_add(n).min(width),
+            y1: self.y1.saturating_add(n).min(height),
+        }
+    }
+
+    /// Refuse an empty window or one reaching outside a `width` × `height` image.
+    pub fn check_inside(&self, width: usize, height: usize) -> Result<(), String> {
+        if self.x0 >= self.x1 || self.y0 >= self.y1 {
+            return Err(format!("--crop {self}: empty (needs X0 < X1 and Y0 < Y1)"));
+        }
+        if self.x1 > width || self.y1 > height {
+            return Err(format!(
+                "--crop {self}: outside the {width}x{height} image (needs X1 <= {width}, Y1 <= {height})"
+            ));
+        }
+        Ok(())
+    }
+
+    /// Parse `X0,Y0,X1,Y1` (`--crop`); checked against the image later.
+    pub fn parse_crop(spec: &str) -> Result<PixelWindow, String> {
+        let bad = || format!("--crop {spec:?}: expected X0,Y0,X1,Y1 (four integers >= 0)");
+        let v: Vec<usize> = spec
+            .split(',')
+            .map(|s| s.trim().parse::<usize>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| bad())?;
+        match v[..] {
+            [x0, y0, x1, y1] => Ok(PixelWindow { x0, y0, x1, y1 }),
+            _ => Err(bad()),
+        }
+    }
+
+    /// Parse `--tile I/N` (1 <= I <= N); [`PixelWindow::tile`] makes the window.
+    pub fn parse_tile(spec: &str) -> Result<(usize, usize), String> {
+        let parsed = spec.split_once('/').and_then(|(i, n)| {
+            Some((
+                i.trim().parse::<usize>().ok()?,
+                n.trim().parse::<usize>().ok()?,
+            ))
+        });
+        match parsed {
+            Some((i, n)) if 1 <= i && i <= n => Ok((i, n)),
+            Some(_) => Err(format!("--tile {spec}: needs 1 <= I <= N")),
+            None => Err(format!(
+                "--tile {spec:?}: expected I/N, two integers with 1 <= I <= N"
+            )),
+        }
+    }
+
+    /// The I-th of N bands of rows of a `width` × `height` image (`--tile I/N`):
+    /// rows [floor((I−1)·H/N), floor(I·H/N)), all columns. Needs 1 <= I <= N <= H.
+    pub fn tile(i: usize, n: usize, width: usize, height: usize) -> Result<PixelWindow, String> {
+        if i == 0 || i > n {
+            return Err(format!("--tile {i}/{n}: needs 1 <= I <= N"));
+        }
+        if n > height {
+            return Err(format!(
+                "--tile {i}/{n}: N must be at most the image height {height}"
+            ));
+        }
+        // In u128: no overflow whatever the sizes.
+        let row = |k: usize| (k as u128 * height as u128 / n as u128) as usize;
+        Ok(PixelWindow {
+            x0: 0,
+            y0: row(i - 1),
+            x1: width,
+            y1: row(i),
+        })
+    }
+}
+
+impl std::fmt::Display for PixelWindow {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{},{},{},{}", self.x0, self.y0, self.x1, self.y1)
     }
 }
 

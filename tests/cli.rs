@@ -6,32 +6,9 @@
 mod support;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn radcache(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_radcache"))
-        .args(args)
-        .output()
-        .expect("run radcache")
-}
-
-fn repo(path: &str) -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join(path)
-        .display()
-        .to_string()
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("radcache-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
+use support::cli::{radcache, repo, stderr, temp_dir};
 
 /// Fails, prints exactly one `error:` line mentioning `needle`, leaves `out` absent.
 fn assert_fails(o: &Output, needle: &str, out: &Path) {
@@ -76,7 +53,7 @@ fn render_default_scene(dir: &Path, extra: &[&str]) -> (Output, PathBuf, PathBuf
 
 #[test]
 fn renders_default_scene_with_png_and_stats() {
-    let dir = temp_dir("ok");
+    let dir = temp_dir("cli-ok");
     let (o, exr, png, json) =
         render_default_scene(&dir, &["--spp", "4", "--width", "64", "--quiet"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -104,7 +81,7 @@ fn renders_default_scene_with_png_and_stats() {
 /// integrator, resolution, spp, time, then every file written.
 #[test]
 fn render_ends_with_a_summary() {
-    let dir = temp_dir("summary");
+    let dir = temp_dir("cli-summary");
     let (o, exr, png, json) = render_default_scene(&dir, &["--spp", "1", "--width", "16"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
@@ -129,7 +106,7 @@ fn environment_map_from_the_command_line() {
     let Some(data) = support::data::data_dir("cli::environment_map_from_the_command_line") else {
         return;
     };
-    let dir = temp_dir("env");
+    let dir = temp_dir("cli-env");
     let env = dir.join("sky.exr");
     let sky = radcache::image_io::Image {
         width: 16,
@@ -170,7 +147,7 @@ fn environment_map_from_the_command_line() {
 
 #[test]
 fn bad_command_lines_fail_cleanly() {
-    let dir = temp_dir("bad");
+    let dir = temp_dir("cli-bad");
     let out = dir.join("out.exr");
     let o = out.to_str().unwrap();
     let scene = repo("scenes/cbox_glossy/cbox.gltf");
@@ -310,7 +287,7 @@ fn bad_command_lines_fail_cleanly() {
 
 #[test]
 fn compare_reports_json_and_rejects_mismatched_sizes() {
-    let dir = temp_dir("cmp");
+    let dir = temp_dir("cli-cmp");
     let mitsuba = repo("tests/data/reference/cbox_gltf_mitsuba_8192spp.exr");
     let cycles = repo("tests/data/reference/cbox_gltf_cycles_1024spp.exr");
     let heat = dir.join("heat.png");
@@ -356,7 +333,7 @@ fn compare_reports_json_and_rejects_mismatched_sizes() {
 /// single-seed runs (same seed, same image); `--seeds 0` is a usage error.
 #[test]
 fn validate_over_seeds_reports_medians_of_real_runs() {
-    let dir = temp_dir("validate");
+    let dir = temp_dir("cli-validate");
     let scene = repo("scenes/cbox_glossy/cbox.gltf");
     let reference = dir.join("ref.exr");
     let r = radcache(&[

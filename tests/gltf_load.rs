@@ -885,6 +885,7 @@ fn uris_outside_the_folder_are_refused_unless_allowed() {
     let outside = scratch.write("outside.bin", &bin);
     let allow = LoadOptions {
         allow_external_uris: true,
+        ..LoadOptions::default()
     };
     let absolute = outside.to_str().unwrap().to_string();
     for (name, uri, reason) in [

@@ -595,6 +595,19 @@ impl HshBrdfTable {
         BandReport::from_errors(self.errors, tolerance)
     }
 
+    /// SHA-256 of the table's layout and coefficients (cache files record it).
+    pub fn fingerprint(&self) -> [u8; 32] {
+        use sha2::{Digest, Sha256};
+        let mut h = Sha256::new();
+        for n in [self.bands, self.theta_bins, self.phi_bins] {
+            h.update((n as u64).to_le_bytes());
+        }
+        for v in &self.data {
+            h.update(v.to_le_bytes());
+        }
+        h.finalize().into()
+    }
+
     /// Bytes of coefficient data.
     pub fn size_bytes(&self) -> usize {
         self.data.len() * std::mem::size_of::<f32>()

@@ -47,7 +47,7 @@ use glam::{Vec2, Vec3};
 use super::hemisphere::{gather_strata, GatherRay, HemisphereQuery, Strata};
 use super::overture::{
     neighbour_clamp_spheres, pixel_footprint, run_passes, slot_probe, FillReport, OvertureRecords,
-    PassTile,
+    PassPlan, PassTile,
 };
 use super::radius::RadiusRule;
 use super::{Metric, SphereIndex, MIN_WEIGHT};
@@ -288,19 +288,55 @@ where
     E: Fn(&GatherRay, &mut Sampler, &mut Counters) -> (Rgb, f32) + Sync,
 {
     let c = &settings.cache;
-    let metric = Metric::new(c.metric, c.quality, c.max_angle_degrees);
-    let final_quality = c.quality * c.quality_adjustment;
-    let mut cache = IrradianceCache {
+    let cache = IrradianceCache {
         use_gradients: c.use_gradients,
-        min_quality: final_quality,
+        min_quality: c.quality * c.quality_adjustment,
         ..IrradianceCache::default()
     };
-    let report = run_passes(settings, &mut cache, |cache, pixel, strata, out| {
-        visit_pixel(
-            scene, camera, settings, estimate, cache, &metric, pixel, strata, out,
-        );
-    });
-    (cache, report)
+    extend(
+        scene,
+        camera,
+        settings,
+        estimate,
+        cache,
+        &PassPlan::all(settings),
+    )
+}
+
+/// The overture passes `plan` starting from `cache` (a cache file's
+/// records): sites they cover are skipped, new records are neighbour-clamped
+/// against them. With a share the result holds only its new records,
+/// unclamped ([`PassPlan::share`]).
+pub fn extend<E>(
+    scene: &Scene,
+    camera: &PerspectiveCamera,
+    settings: &RenderSettings,
+    estimate: &E,
+    mut cache: IrradianceCache,
+    plan: &PassPlan,
+) -> (IrradianceCache, FillReport)
+where
+    E: Fn(&GatherRay, &mut Sampler, &mut Counters) -> (Rgb, f32) + Sync,
+{
+    let c = &settings.cache;
+    let metric = Metric::new(c.metric, c.quality, c.max_angle_degrees);
+    let mut part = IrradianceCache {
+        use_gradients: cache.use_gradients,
+        min_quality: cache.min_quality,
+        ..IrradianceCache::default()
+    };
+    let report = run_passes(
+        settings,
+        &mut cache,
+        plan,
+        &mut part,
+        |cache, pixel, strata, out| {
+            visit_pixel(
+                scene, camera, settings, estimate, cache, &metric, pixel, strata, out,
+            );
+        },
+    );
+    (if plan.share.is_some() { part } else { cache }, report)
 }
 
 /// Overture work at one pixel centre: look up; on a miss gather a new record.

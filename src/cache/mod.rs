@@ -32,12 +32,14 @@
 //! | `counters.rs` | the final passes' lookup counters |
 //! | `envelope.rs` | lower envelope c(θo) = min f_r: the split of BRDFs without an analytic Lambertian part |
 //! | `debug.rs` | record-placement view |
+//! | `file.rs` | cache files (`.rcache`): the versioned, checksummed binary format, atomic writes, checked reads |
 //!
 //! Design, phases and their costs: `docs/radiance-cache.md`.
 
 pub mod counters;
 pub mod debug;
 pub mod envelope;
+pub mod file;
 pub mod hemisphere;
 pub mod index;
 pub mod irradiance;

@@ -235,14 +235,46 @@ pub trait OvertureRecords: Sync {
     fn rebuild_index(&mut self, min_quality: f32);
 }
 
+/// Which overture work one call does: passes `passes` (a range of
+/// indices into the spacings) over every tile, merged after each; or, with
+/// `share = Some((i, n))`, the single pass `passes.start` over the i-th of n
+/// contiguous runs of tiles (1-based), left unmerged — a part of a
+/// distributed pass that `radcache cache merge` appends in tile order.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PassPlan {
+    pub passes: std::ops::Range<usize>,
+    pub share: Option<(usize, usize)>,
+}
+
+impl PassPlan {
+    /// Every pass of the settings over every tile.
+    pub fn all(settings: &RenderSettings) -> PassPlan {
+        PassPlan {
+            passes: 0..settings.cache.overture_spacings.len(),
+            share: None,
+        }
+    }
+}
+
+/// The tiles `[first, last)` of share `(i, n)` of `count` tiles: contiguous
+/// runs in tile order, sizes differing by at most one.
+pub fn share_range(count: usize, (i, n): (usize, usize)) -> std::ops::Range<usize> {
+    (i - 1) * count / n..i * count / n
+}
+
 /// The overture passes both caches share: per pass, every tile visits its
 /// pixel centres on the pass's spacing in parallel (reading the records
 /// merged so far and the tile's own), then the tiles are merged in tile
 /// order, neighbour-clamped and re-indexed — the same records for any
-/// thread count. `visit` is the cache's work at one pixel `(pass, x, y)`.
+/// thread count, and for any split of a pass's tiles over processes merged
+/// in tile order ([`PassPlan::share`]). `visit` is the cache's work at one
+/// pixel `(pass, x, y)`. With a share, the tiles' records go into `part`
+/// (appended in tile order, not clamped) and `cache` is left as it was.
 pub fn run_passes<C, S>(
     settings: &RenderSettings,
     cache: &mut C,
+    plan: &PassPlan,
+    part: &mut C,
     visit: impl Fn(&C, (usize, usize, usize), &mut S, &mut PassTile<C::Tile>) + Sync,
 ) -> FillReport
 where
@@ -255,9 +287,20 @@ where
         spacings: c.overture_spacings.clone(),
         ..FillReport::default()
     };
-    let tiles = tiles(settings.width, settings.height);
+    let all_tiles = tiles(settings.width, settings.height);
+    let tiles = match plan.share {
+        Some(share) => &all_tiles[share_range(all_tiles.len(), share)],
+        None => &all_tiles[..],
+    };
     let pool = thread_pool(settings);
-    for (pass, &spacing) in c.overture_spacings.iter().enumerate() {
+    let passes = match plan.share {
+        Some(_) => plan.passes.start..plan.passes.start + 1,
+        None => plan.passes.clone(),
+    };
+    for pass in passes {
+        let Some(&spacing) = c.overture_spacings.get(pass) else {
+            break;
+        };
         let start = Instant::now();
         let spacing = spacing as usize;
         let shared: &C = cache;
@@ -278,10 +321,15 @@ where
 
         // Merge in tile order, then neighbour clamping, then a new index.
         let merge_start = Instant::now();
-        let first_new = cache.record_count();
+        let target: &mut C = if plan.share.is_some() {
+            &mut *part
+        } else {
+            &mut *cache
+        };
+        let first_new = target.record_count();
         let mut created = 0;
         for o in outputs {
-            created += cache.append(o.new);
+            created += target.append(o.new);
             let s = &o.stats;
             report.counters.merge(&s.counters);
             report.lookups += s.lookups;
@@ -290,15 +338,30 @@ where
             report.gradient_limited += s.gradient_limited;
             report.slot_records += s.slot_records;
         }
-        if c.neighbour_clamping {
-            report.neighbour_clamped += cache.neighbour_clamp(first_new);
+        if plan.share.is_none() {
+            report.neighbour_clamped += merge_pass(cache, first_new, settings);
+            cache.rebuild_index(final_quality);
         }
-        cache.rebuild_index(final_quality);
         report.merge_seconds += merge_start.elapsed().as_secs_f64();
         report.pass_records.push(created);
         report.pass_seconds.push(start.elapsed().as_secs_f64());
     }
     report
+}
+
+/// The end of a pass after its records (from `first_new` on) were appended
+/// in tile order: neighbour clamping when the settings ask for it; returns
+/// how many radii shrank. The caller rebuilds the index.
+pub fn merge_pass<C: OvertureRecords>(
+    cache: &mut C,
+    first_new: usize,
+    settings: &RenderSettings,
+) -> u64 {
+    if settings.cache.neighbour_clamping {
+        cache.neighbour_clamp(first_new)
+    } else {
+        0
+    }
 }
 
 /// Neighbour clamping (Křivánek et al. 2006) of (centre, radius) spheres:

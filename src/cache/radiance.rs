@@ -82,7 +82,8 @@ use glam::{Vec2, Vec3};
 use super::envelope::LambertianEnvelope;
 use super::hemisphere::{horizon_sector, GatherRay, HemisphereQuery, Strata, HORIZON_SECTORS};
 use super::overture::{
-    neighbour_clamp_spheres, pixel_footprint, run_passes, FillReport, OvertureRecords, PassTile,
+    neighbour_clamp_spheres, pixel_footprint, run_passes, FillReport, OvertureRecords, PassPlan,
+    PassTile,
 };
 use super::radiance_gather::{gather_radiance, BoundaryTables};
 use super::radius::RadiusRule;
@@ -102,7 +103,7 @@ use crate::stats::Counters;
 pub const DOMAIN_PROBE: u32 = 0x7072_6f62;
 
 /// How the radiance cache shades a material.
-#[derive(Clone, Debug, Default, PartialEq, Eq, Copy, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Eq, Copy, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ShadingMode {
     /// All of f_r from the cache through its HSH table (Σ λ_i f_i(wo)).
@@ -546,6 +547,18 @@ pub struct TileRecords {
 
 type Tile = PassTile<TileRecords>;
 
+impl RadianceCache {
+    /// Append `part`'s records and coefficients (a part file of a
+    /// distributed pass), shifting their offsets as a tile's are; returns
+    /// how many. Neither clamps nor re-indexes.
+    pub fn append_part(&mut self, part: RadianceCache) -> usize {
+        self.append(TileRecords {
+            records: part.records,
+            data: part.data,
+        })
+    }
+}
+
 impl OvertureRecords for RadianceCache {
     type Tile = TileRecords;
     fn record_count(&self) -> usize {
@@ -580,19 +593,49 @@ pub fn fill_radiance<E>(ctx: &FillContext, estimate: &E) -> (RadianceCache, Radi
 where
     E: Fn(&GatherRay, &mut Sampler, &mut Counters) -> (Rgb, f32) + Sync,
 {
-    let settings = ctx.settings;
-    let c = &settings.cache;
-    let metric = Metric::new(c.metric, c.quality, settings.radiance.max_angle_degrees);
-    let mut cache = RadianceCache {
+    let c = &ctx.settings.cache;
+    let cache = RadianceCache {
         use_gradients: c.use_gradients,
-        rotation: settings.radiance.rotation,
+        rotation: ctx.settings.radiance.rotation,
         min_quality: c.quality * c.quality_adjustment,
         ..RadianceCache::default()
     };
-    let report = run_passes(settings, &mut cache, |cache, pixel, strata, out| {
-        visit_pixel(ctx, estimate, cache, &metric, pixel, strata, out);
-    });
-    (cache, report)
+    extend_radiance(ctx, estimate, cache, &PassPlan::all(ctx.settings))
+}
+
+/// The overture passes `plan` over `ctx`'s view starting from `cache` (a
+/// cache file's records): sites its records cover are skipped as any covered
+/// site is, new records are neighbour-clamped against all of them. With a
+/// share ([`PassPlan::share`]) the returned cache holds only that share's
+/// new records, unclamped (a part of a distributed pass).
+pub fn extend_radiance<E>(
+    ctx: &FillContext,
+    estimate: &E,
+    mut cache: RadianceCache,
+    plan: &PassPlan,
+) -> (RadianceCache, RadianceFillReport)
+where
+    E: Fn(&GatherRay, &mut Sampler, &mut Counters) -> (Rgb, f32) + Sync,
+{
+    let settings = ctx.settings;
+    let c = &settings.cache;
+    let metric = Metric::new(c.metric, c.quality, settings.radiance.max_angle_degrees);
+    let mut part = RadianceCache {
+        use_gradients: cache.use_gradients,
+        rotation: cache.rotation,
+        min_quality: cache.min_quality,
+        ..RadianceCache::default()
+    };
+    let report = run_passes(
+        settings,
+        &mut cache,
+        plan,
+        &mut part,
+        |cache, pixel, strata, out| {
+            visit_pixel(ctx, estimate, cache, &metric, pixel, strata, out);
+        },
+    );
+    (if plan.share.is_some() { part } else { cache }, report)
 }
 
 /// Overture work at one pixel centre: the camera hit if it is cached, else up

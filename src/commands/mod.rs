@@ -6,11 +6,14 @@
 //! | file | command |
 //! |---|---|
 //! | `prepare.rs` | scene and settings preparation shared by `render`, `validate`, `bench` |
-//! | `render.rs` | `radcache render` |
+//! | `render.rs` | `radcache render` (one still) |
+//! | `sequence.rs` | `radcache render --frames` (an animation, frame by frame) |
 //! | `validate.rs` | `radcache validate` (the renders are driven by [`crate::validate`]) |
 //! | `compare.rs` | `radcache compare` |
+//! | `assemble.rs` | `radcache assemble` (joins `render --crop` / `--tile` parts) |
 //! | `brdf.rs` | `radcache brdf list / show / bake / plot / add` |
 //! | `bench.rs` | `radcache bench` |
+//! | `cache.rs` | `radcache cache fill / info` |
 //! | `hsh.rs` | `radcache hsh accuracy / bench` |
 
 use std::io::Write;
@@ -21,12 +24,15 @@ use crate::error::Error;
 use crate::image_io::atomic_write;
 use crate::scene::LibraryLocation;
 
+mod assemble;
 mod bench;
 mod brdf;
+mod cache;
 mod compare;
 mod hsh;
 pub mod prepare;
 mod render;
+mod sequence;
 mod validate;
 
 /// Run a parsed command line.
@@ -42,6 +48,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             render::run(&args)
         }
         Command::Compare(args) => compare::run(&args),
+        Command::Assemble(args) => assemble::run(&args),
         Command::Validate(mut args) => {
             args.options.library = location;
             validate::run(&args)
@@ -49,6 +56,12 @@ pub fn run(cli: Cli) -> Result<(), Error> {
         Command::Bench(mut args) => {
             args.options.library = location;
             bench::run(&args)
+        }
+        Command::Cache(mut command) => {
+            if let crate::cli::CacheCommand::Fill(args) = &mut command {
+                args.options.library = location;
+            }
+            cache::run(&command)
         }
         Command::Hsh(command) => hsh::run(&command),
         Command::Brdf(command) => brdf::run(&command, &location),

@@ -9,6 +9,7 @@ use std::time::Instant;
 use crate::cli::RenderOptions;
 use crate::error::Error;
 use crate::image_io;
+use crate::scene::animation::AnimationSelection;
 use crate::scene::camera::PerspectiveCamera;
 use crate::scene::lights::environment::EnvironmentMap;
 use crate::scene::lights::Environment;
@@ -68,6 +69,19 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
     };
     provisional.validate().map_err(Error::Usage)?;
 
+    if !options.time.is_finite() {
+        return Err(Error::Usage(format!(
+            "--time {}: must be finite",
+            options.time
+        )));
+    }
+    let animation = match options.animation.as_str() {
+        "all" => AnimationSelection::All,
+        s => match s.parse::<usize>() {
+            Ok(i) => AnimationSelection::Index(i),
+            Err(_) => AnimationSelection::Name(s.to_string()),
+        },
+    };
     let start = Instant::now();
     let environment = match &options.env {
         Some(path) => Some(Environment::Map(EnvironmentMap::new(image_io::read_exr(
@@ -82,6 +96,8 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
             library: options.library.clone(),
             // Only the radiance cache reads the bound materials' HSH tables.
             load_tables: matches!(options.integrator, IntegratorKind::RadianceCache),
+            time: options.time,
+            animation,
         },
         environment,
     )?;

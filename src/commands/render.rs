@@ -13,12 +13,23 @@ use crate::cache::debug::record_view;
 use crate::cli::RenderArgs;
 use crate::error::Error;
 use crate::image_io;
-use crate::integrators::render_with_report;
+use crate::integrators::{cache_file, render_with_report};
 use crate::scene;
+use crate::settings::PixelWindow;
 
-/// Render `args.scene` to `args.output` (and the optional outputs); unless
-/// `--quiet`, end with a two-line summary on stderr.
+/// Render `args.scene` to `args.output` (and the optional outputs), or the
+/// frames of `--frames` (`sequence.rs`); unless `--quiet`, end with a
+/// two-line summary on stderr.
 pub fn run(args: &RenderArgs) -> Result<(), Error> {
+    match &args.frames {
+        Some(spec) => super::sequence::run(args, spec),
+        None => render_one(args, false).map(|_| ()),
+    }
+}
+
+/// One still: the render, its outputs and its stats (also returned);
+/// `require_animation`: refuse a scene without animations before rendering.
+pub fn render_one(args: &RenderArgs, require_animation: bool) -> Result<serde_json::Value, Error> {
     check_output(&args.output, "exr")?;
     if let Some(p) = &args.png {
         check_output(p, "png")?;
@@ -29,20 +40,55 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
     if let Some(p) = &args.debug_records {
         check_output(p, "png")?;
     }
+    if let Some(p) = &args.cache_out {
+        check_output(p, "rcache")?;
+    }
+    let cached = args.cache_in.is_some() || args.cache_out.is_some();
+    if cached && cache_file::kind_of(args.options.integrator).is_none() {
+        return Err(Error::Usage(
+            "--cache-in / --cache-out need a cache integrator (--integrator radiance-cache or irradiance-cache)".into(),
+        ));
+    }
     if !args.exposure.is_finite() {
         return Err(Error::Usage(format!(
             "--exposure {}: must be finite",
             args.exposure
         )));
     }
+    // Spec syntax before the scene loads; the image bounds once its size is known.
+    let crop = args
+        .crop
+        .as_deref()
+        .map(PixelWindow::parse_crop)
+        .transpose()
+        .map_err(Error::Usage)?;
+    let tile = args
+        .tile
+        .as_deref()
+        .map(PixelWindow::parse_tile)
+        .transpose()
+        .map_err(Error::Usage)?;
     let total = Instant::now();
-    let prepared = prepare(&args.scene, &args.options)?;
+    let mut prepared = prepare(&args.scene, &args.options)?;
+    let (w, h) = (prepared.settings.width, prepared.settings.height);
+    prepared.settings.crop = match tile {
+        Some((i, n)) => Some(PixelWindow::tile(i, n, w, h).map_err(Error::Usage)?),
+        None => crop,
+    };
+    prepared.settings.validate().map_err(Error::Usage)?;
     let Prepared {
         scene,
         settings,
         camera,
         load_seconds,
     } = &prepared;
+    if require_animation && scene.animation.count == 0 {
+        return Err(Error::File {
+            path: args.scene.clone(),
+            message: "has no animations: --frames needs one (render a still without --frames)"
+                .into(),
+        });
+    }
     if scene.default_environment && !args.quiet {
         eprintln!(
             "note: {} has no lights; lighting it with a uniform white environment (radiance {})",
@@ -51,10 +97,41 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         );
     }
 
-    let (out, cache_report) = render_with_report(scene, camera, settings, !args.quiet);
+    let loaded = match &args.cache_in {
+        Some(path) if args.carry_cache && !path.exists() => None,
+        // A sequence's carried cache: a scene that moved since starts afresh.
+        Some(path) if args.carry_cache => match cache_file::load(path, scene, camera, settings) {
+            Ok(l) => Some(l),
+            Err(crate::cache::file::CacheFileError::Invalid { .. }) => None,
+            Err(e) => return Err(e.into()),
+        },
+        Some(path) => Some(cache_file::load(path, scene, camera, settings)?),
+        None => None,
+    };
+    let loaded_stats = loaded
+        .as_ref()
+        .map(|l| (l.records, l.passes_done, l.seconds));
+    let passes_done = loaded.as_ref().map_or(0, |l| l.passes_done);
+    let plan = cache_file::plan(settings, passes_done, cache_file::FillScope::Complete)
+        .map_err(Error::Usage)?;
+    let (previous, input) = match loaded {
+        Some(l) => (Some(l.meta), Some(l.input)),
+        None => (None, None),
+    };
+    let (out, mut cache_report) = if cached {
+        let (out, report) =
+            cache_file::run_cached(scene, camera, settings, !args.quiet, input, &plan, true);
+        (
+            out.ok_or_else(|| Error::Usage("the final pass did not run".into()))?,
+            Some(report),
+        )
+    } else {
+        render_with_report(scene, camera, settings, !args.quiet)
+    };
 
     // Outputs: EXR, then the optional preview and stats; each written atomically.
-    image_io::write_exr(&args.output, &out.image)?;
+    let window = out.window;
+    image_io::write_exr_window(&args.output, &out.image, (window.x0, window.y0), (w, h))?;
     if let Some(p) = &args.png {
         image_io::write_png_preview(p, &out.image, args.exposure)?;
     }
@@ -98,19 +175,50 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         "lights": scene.lights.lights.len(),
         "mean_luminance": out.image.mean_luminance(),
     });
+    if let (Some(crop), Some(map)) = (settings.crop, stats.as_object_mut()) {
+        map.insert("crop".into(), json!([crop.x0, crop.y0, crop.x1, crop.y1]));
+    }
     if let (Some(report), Some(map)) = (&cache_report, stats.as_object_mut()) {
         if let serde_json::Value::Object(cache_stats) = report.to_json() {
             map.extend(cache_stats);
         }
         map.insert("quality".into(), json!(settings.cache.quality));
     }
+    if let (Some(map), Some((records, complete, seconds))) = (stats.as_object_mut(), loaded_stats) {
+        map.insert("cache_in_records".into(), json!(records));
+        map.insert("cache_in_passes_done".into(), json!(complete));
+        map.insert("seconds_cache_load".into(), json!(seconds));
+    }
+    if let (Some(path), Some(report)) = (&args.cache_out, &mut cache_report) {
+        let start = Instant::now();
+        let file = cache_file::file_of(
+            report,
+            scene,
+            camera,
+            settings,
+            previous.as_ref(),
+            &plan,
+            "",
+        );
+        crate::cache::file::write(path, &file)?;
+        if let Some(map) = stats.as_object_mut() {
+            map.insert(
+                "seconds_cache_write".into(),
+                json!(start.elapsed().as_secs_f64()),
+            );
+        }
+    }
     if let Some(p) = &args.stats_json {
         write_json(p, &stats)?;
     }
     if !args.quiet {
         // The summary: what was rendered, how long it took, what was written.
+        let crop = settings
+            .crop
+            .map(|c| format!(" (crop {c})"))
+            .unwrap_or_default();
         eprintln!(
-            "{}: {}, {}x{}, {} spp, {:.2} s total (render {:.2} s, {:.2} M samples/s)",
+            "{}: {}, {}x{}{crop}, {} spp, {:.2} s total (render {:.2} s, {:.2} M samples/s)",
             args.scene.display(),
             settings.integrator.name(),
             settings.width,
@@ -122,7 +230,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         );
         eprintln!("  wrote {}", written(args).join(", "));
     }
-    Ok(())
+    Ok(stats)
 }
 
 /// The files a successful render has written, each with what it is.
@@ -131,6 +239,7 @@ fn written(args: &RenderArgs) -> Vec<String> {
         (&args.png, "preview"),
         (&args.debug_records, "record view"),
         (&args.stats_json, "stats"),
+        (&args.cache_out, "cache"),
     ];
     std::iter::once(args.output.display().to_string())
         .chain(

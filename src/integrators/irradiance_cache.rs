@@ -52,8 +52,8 @@
 
 use std::time::Instant;
 
-use crate::cache::irradiance::fill;
-use crate::cache::overture::{FillReport, FinalPassStats};
+use crate::cache::irradiance::{extend, fill};
+use crate::cache::overture::{FillReport, FinalPassStats, PassPlan};
 use crate::cache::{IrradianceCache, LookupCounters, Metric};
 use crate::color::Rgb;
 use crate::geometry::Ray;
@@ -100,6 +100,10 @@ pub struct IrradianceCacheReport {
     /// Seconds of the overture passes and of the final pass.
     pub overture_seconds: f64,
     pub final_seconds: f64,
+    /// Rays spent filling, cumulated over the cache files it started from.
+    pub fill_rays: u64,
+    /// Whether every overture pass of this view is merged.
+    pub overture_complete: bool,
 }
 
 impl IrradianceCacheReport {
@@ -132,13 +136,52 @@ pub fn render_irradiance_cache(
     settings: &RenderSettings,
     show_progress: bool,
 ) -> (RenderOutput, IrradianceCacheReport) {
+    let plan = PassPlan::all(settings);
+    let (out, report) =
+        run_irradiance_cache(scene, camera, settings, show_progress, None, &plan, true);
+    (
+        out.unwrap_or_else(|| unreachable!("the final pass ran")),
+        report,
+    )
+}
+
+/// [`render_irradiance_cache`] from a cache file's records `input` (and the
+/// rays their fill spent), running
+/// the overture passes `plan` only (none: the file covers the view; a share:
+/// one process's part of a distributed pass, returned as the report's
+/// cache), and the final pass when `final_pass`.
+pub fn run_irradiance_cache(
+    scene: &Scene,
+    camera: &PerspectiveCamera,
+    settings: &RenderSettings,
+    show_progress: bool,
+    input: Option<(IrradianceCache, u64)>,
+    plan: &PassPlan,
+    final_pass: bool,
+) -> (Option<RenderOutput>, IrradianceCacheReport) {
     let params = PathParams {
         max_depth: settings.max_depth,
         rr_depth: settings.rr_depth,
     };
     let start = Instant::now();
     let estimate = crate::integrators::gather_estimator(scene, params);
-    let (cache, fill_report) = fill(scene, camera, settings, &estimate);
+    let prior_rays = input.as_ref().map_or(0, |(_, rays)| *rays);
+    let (cache, fill_report) = match input.map(|(c, _)| c) {
+        Some(cache) if plan.passes.is_empty() => (cache, FillReport::default()),
+        Some(cache) => extend(scene, camera, settings, &estimate, cache, plan),
+        None if *plan == PassPlan::all(settings) => fill(scene, camera, settings, &estimate),
+        None => {
+            let c = &settings.cache;
+            let empty = IrradianceCache {
+                use_gradients: c.use_gradients,
+                min_quality: c.quality * c.quality_adjustment,
+                ..IrradianceCache::default()
+            };
+            extend(scene, camera, settings, &estimate, empty, plan)
+        }
+    };
+    let overture_complete =
+        plan.share.is_none() && plan.passes.end >= settings.cache.overture_spacings.len();
     let overture_seconds = start.elapsed().as_secs_f64();
     let c = &settings.cache;
     let lookups = LookupCounters::default();
@@ -152,14 +195,18 @@ pub fn render_irradiance_cache(
         params,
         lookups: &lookups,
     };
-    let mut out = render(scene, camera, settings, &integrator, show_progress);
-    let final_seconds = out.seconds;
-    out.seconds += overture_seconds;
-    let mut overture = fill_report.counters;
-    overture.samples = 0;
-    overture.camera_rays = 0;
-    out.counters.merge(&overture);
+    let mut out = final_pass.then(|| render(scene, camera, settings, &integrator, show_progress));
+    let final_seconds = out.as_ref().map_or(0.0, |o| o.seconds);
+    if let Some(out) = &mut out {
+        out.seconds += overture_seconds;
+        let mut overture = fill_report.counters;
+        overture.samples = 0;
+        overture.camera_rays = 0;
+        out.counters.merge(&overture);
+    }
     let (final_lookups, final_hits) = lookups.totals();
+    let fill_report_rays =
+        prior_rays + fill_report.counters.rays + fill_report.counters.shadow_rays;
     let report = IrradianceCacheReport {
         fill: fill_report,
         lookups: final_lookups,
@@ -167,6 +214,8 @@ pub fn render_irradiance_cache(
         overture_seconds,
         final_seconds,
         cache,
+        fill_rays: fill_report_rays,
+        overture_complete,
     };
     (out, report)
 }

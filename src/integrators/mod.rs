@@ -5,6 +5,7 @@
 //! - `irradiance_cache`: irradiance caching with gradients (diffuse baseline).
 //! - `radiance_cache`: HSH radiance caching (glossy and diffuse indirect).
 
+pub mod cache_file;
 pub mod irradiance_cache;
 pub mod path;
 pub mod radiance_cache;

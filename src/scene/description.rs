@@ -149,4 +149,20 @@ pub struct SceneDescription {
     /// Perspective cameras in glTF scene-traversal order of their nodes.
     pub cameras: Vec<Camera>,
     pub stats: LoadStats,
+    /// The file's node animations (glTF §3.11).
+    pub animation: AnimationInfo,
+}
+
+/// What a file's animations are (all of them, selected or not, except
+/// `duration`: the largest key time of the selected ones).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AnimationInfo {
+    /// Animations in the file.
+    pub count: usize,
+    /// Largest key time of the selected animations, in seconds (0 when none).
+    pub duration: f32,
+    /// Names in index order (`""` when unnamed).
+    pub names: Vec<String>,
+    /// Channels targeting morph-target `weights`, skipped.
+    pub skipped_morph_channels: usize,
 }

@@ -8,7 +8,8 @@
 //!   §3.7.2.1 primitive modes, winding (counter-clockwise = front) and the
 //!   rule that a primitive without NORMAL gets flat normals, §3.8 textures and
 //!   samplers, §3.9 materials (§3.9.2 metallic-roughness, sRGB baseColor and
-//!   emissive; §3.9.6 default material), §3.10 cameras.
+//!   emissive; §3.9.6 default material), §3.10 cameras, §3.11 animations
+//!   (see [`super::animation`]).
 //! - Khronos extensions: `KHR_lights_punctual`, `KHR_materials_emissive_strength`,
 //!   `KHR_materials_specular`, `KHR_materials_ior`, `KHR_texture_transform`
 //!   (<https://github.com/KhronosGroup/glTF/tree/main/extensions/2.0/Khronos>).
@@ -38,6 +39,10 @@
 //!   outerConeAngle (default π/4). `range` is ignored: radcache's punctual
 //!   lights always fall off with the inverse square, as the extension
 //!   recommends for the unbounded case.
+//! - Animations: nodes that a selected channel targets take their animated
+//!   T·R·S at [`LoadOptions::time`] (unanimated paths keep the node's own
+//!   values); meshes, cameras and lights follow their nodes. Other nodes keep
+//!   their static transform exactly.
 //! - Cameras: perspective cameras with the rigid part of the node's world
 //!   matrix (scale and shear removed; −Z, the view direction, kept exactly, +Y
 //!   orthonormalised against it). Orthographic cameras are skipped and counted.
@@ -51,7 +56,8 @@
 //! # Not supported
 //! Normal, occlusion and clearcoat maps; TEXCOORD sets ≥ 1 (a [`TextureRef`]
 //! keeps the set number but the mesh stores TEXCOORD_0 only); vertex colours;
-//! morph targets (the base geometry is loaded) and skins (meshes are placed by
+//! morph targets (the base geometry is loaded; `weights` animation channels
+//! are skipped and counted) and skins (meshes are placed by
 //! their node transform, in bind pose); alpha modes (MASK/BLEND are loaded as
 //! opaque); KHR_materials_transmission, volume, clearcoat, sheen and the other
 //! material extensions; mesh compression and quantisation extensions (files
@@ -67,16 +73,23 @@ use gltf::mesh::{Mode, Semantic};
 
 use crate::color::srgb_to_linear;
 
-use super::description::{Camera, Material, PunctualLight, SceneDescription, TriangleMesh};
+use super::animation::{AnimationSelection, Animations};
+use super::description::{
+    AnimationInfo, Camera, Material, PunctualLight, SceneDescription, TriangleMesh,
+};
 use super::error::SceneError;
 use super::texture::{Texture, TextureRef, Wrap};
 
 /// Options for [`load_gltf`].
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct LoadOptions {
     /// Allow buffer/image URIs outside the scene file's folder (absolute
     /// paths, `file:` URIs, relative paths that climb out with `..`).
     pub allow_external_uris: bool,
+    /// Time in seconds at which node animations are evaluated (§3.11).
+    pub time: f32,
+    /// Which animations apply.
+    pub animation: AnimationSelection,
 }
 
 /// Squared sine of the smallest angle between two triangle edges that still
@@ -138,6 +151,16 @@ pub fn load_gltf(path: &Path, options: &LoadOptions) -> Result<SceneDescription,
     // Load the buffers and check every buffer view against its buffer.
     let buffers = load_buffers(path, &document, blob, &buffer_locations)?;
     check_buffer_views(path, &document, &buffers)?;
+    // The gltf crate's animation accessors unwrap indices and enum values its
+    // parser leaves unchecked (found by the fuzz harness): a panic there is an
+    // error naming the file (limits.rs).
+    let animations = crate::limits::contain_panic(|| {
+        Animations::read(path, &document, &buffers, &options.animation)
+    })
+    .map_err(|message| SceneError::Invalid {
+        path: path.to_path_buf(),
+        message: format!("animations: the gltf crate panicked: {message}"),
+    })??;
 
     let mut loader = Loader {
         path,
@@ -148,6 +171,14 @@ pub fn load_gltf(path: &Path, options: &LoadOptions) -> Result<SceneDescription,
         texture_ids: HashMap::new(),
         default_material: None,
         scene: SceneDescription::default(),
+        animations: &animations,
+        time: options.time,
+    };
+    loader.scene.animation = AnimationInfo {
+        count: animations.count(),
+        duration: animations.duration(),
+        names: animations.names(),
+        skipped_morph_channels: animations.skipped_morph_channels(),
     };
     // Materials (and the textures they use), in glTF index order.
     for material in document.materials() {
@@ -181,10 +212,13 @@ struct Loader<'a> {
     /// Index of the appended default material, once a primitive needs it.
     default_material: Option<u32>,
     scene: SceneDescription,
+    /// Selected node animations, evaluated at `time`.
+    animations: &'a Animations,
+    time: f32,
 }
 
 /// `kind index "name"`: how errors name a glTF object.
-fn label(kind: &str, index: usize, name: Option<&str>) -> String {
+pub(super) fn label(kind: &str, index: usize, name: Option<&str>) -> String {
     match name {
         Some(name) => format!("{kind} {index} {name:?}"),
         None => format!("{kind} {index}"),
@@ -486,7 +520,7 @@ fn check_buffer_views(
 /// Check that the gltf crate's reader can read `accessor` completely and
 /// safely: component type and dimensions as expected, count ≥ 1, stride ≥
 /// element size, all elements (and sparse parts) inside their buffer views.
-fn check_accessor(
+pub(super) fn check_accessor(
     accessor: &gltf::Accessor,
     semantic: &str,
     types: &[DataType],
@@ -912,7 +946,12 @@ impl Loader<'_> {
                     ))
                 }
             }
-            let world = parent * local_transform(&node).map_err(node_error)?;
+            let local = if self.animations.is_animated(node.index()) {
+                animated_transform(&node, self.animations, self.time)
+            } else {
+                local_transform(&node)
+            };
+            let world = parent * local.map_err(node_error)?;
             if let Some(mesh) = node.mesh() {
                 self.add_mesh(&mesh, &world)?;
             }
@@ -1207,23 +1246,51 @@ fn local_transform(node: &gltf::Node) -> Result<Affine3A, String> {
             translation,
             rotation,
             scale,
-        } => {
-            let rotation = Quat::from_array(rotation);
-            let length = rotation.length();
-            if !(length > 0.0 && length.is_finite()) {
-                return Err(format!(
-                    "rotation quaternion {rotation:?} cannot be normalised"
-                ));
-            }
-            Mat4::from_scale_rotation_translation(
-                Vec3::from(scale),
-                rotation / length,
-                Vec3::from(translation),
-            )
-        }
+        } => trs_matrix(
+            Vec3::from(translation),
+            Quat::from_array(rotation),
+            Vec3::from(scale),
+        )?,
     };
     if !matrix.is_finite() {
         return Err("transform is not finite".into());
+    }
+    Ok(Affine3A::from_mat4(matrix))
+}
+
+/// T·R·S with the rotation normalised (§3.5.2).
+fn trs_matrix(translation: Vec3, rotation: Quat, scale: Vec3) -> Result<Mat4, String> {
+    let length = rotation.length();
+    if !(length > 0.0 && length.is_finite()) {
+        return Err(format!(
+            "rotation quaternion {rotation:?} cannot be normalised"
+        ));
+    }
+    Ok(Mat4::from_scale_rotation_translation(
+        scale,
+        rotation / length,
+        translation,
+    ))
+}
+
+/// An animated node's local T·R·S at time `t` (§3.11; its rest values for
+/// the paths no channel targets), checked as [`local_transform`] does.
+fn animated_transform(
+    node: &gltf::Node,
+    animations: &Animations,
+    t: f32,
+) -> Result<Affine3A, String> {
+    let (translation, rotation, scale) = node.transform().decomposed();
+    let rest = (
+        Vec3::from(translation),
+        Quat::from_array(rotation),
+        Vec3::from(scale),
+    );
+    let (translation, rotation, scale) = animations.node_trs(node.index(), rest, t);
+    let matrix = trs_matrix(translation, rotation, scale)
+        .map_err(|message| format!("animated at t = {t}: {message}"))?;
+    if !matrix.is_finite() {
+        return Err(format!("animated transform at t = {t} is not finite"));
     }
     Ok(Affine3A::from_mat4(matrix))
 }
@@ -1539,6 +1606,7 @@ mod tests {
         assert!(!ok("http://example.com/b.bin"));
         let lax = LoadOptions {
             allow_external_uris: true,
+            ..LoadOptions::default()
         };
         assert!(resolve_uri(path, folder, "buffer 0", "../b.bin", &lax).is_ok());
     }

@@ -2,9 +2,11 @@
 //! renderer-ready [`Scene`] adds the acceleration structure, the lights and the
 //! scene bounds, and answers ray queries with full [`SurfaceHit`]s.
 
+pub mod animation;
 pub mod camera;
 pub mod description;
 pub mod error;
+pub mod fingerprint;
 pub mod gltf;
 pub mod lights;
 pub mod material;
@@ -23,7 +25,8 @@ use crate::math::Frame;
 use crate::scene::camera::PerspectiveCamera;
 use crate::scene::lights::{Environment, LightSet};
 
-use description::{Camera, LoadStats, Material, SceneDescription, TriangleMesh};
+use animation::AnimationSelection;
+use description::{AnimationInfo, Camera, LoadStats, Material, SceneDescription, TriangleMesh};
 use error::SceneError;
 use texture::Texture;
 
@@ -49,6 +52,10 @@ pub struct SceneOptions {
     /// Also attach the bound entries' HSH tables (read, or baked and saved
     /// when absent or stale); the radiance cache needs them.
     pub load_tables: bool,
+    /// Time in seconds at which glTF node animations are evaluated (§3.11).
+    pub time: f32,
+    /// Which glTF animations apply.
+    pub animation: AnimationSelection,
 }
 
 /// A scene ready to render.
@@ -70,6 +77,8 @@ pub struct Scene {
     pub default_environment: bool,
     /// Camera used when none is asked for (a scene `.toml`'s `camera`).
     pub default_camera: Option<usize>,
+    /// The glTF file's animations.
+    pub animation: AnimationInfo,
 }
 
 /// Load a scene file (`.gltf` / `.glb`, or a `.toml` render description
@@ -117,6 +126,8 @@ pub fn load(
         gltf_path,
         &gltf::LoadOptions {
             allow_external_uris: options.allow_external_uris,
+            time: options.time,
+            animation: options.animation.clone(),
         },
     )
     .map_err(|error| match error {
@@ -228,6 +239,7 @@ impl Scene {
             lights: punctual,
             cameras,
             stats,
+            animation,
         } = desc;
         let triangles: Vec<[Vec3; 3]> = mesh
             .indices
@@ -281,6 +293,7 @@ impl Scene {
             bvh_seconds,
             default_environment,
             default_camera: None,
+            animation,
         }
     }
 

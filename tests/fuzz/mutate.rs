@@ -726,6 +726,40 @@ pub fn checksummed(rng: &mut Pcg32, data: &mut Vec<u8>, header: usize) {
     *data = body;
 }
 
+/// A cache file (`.rcache`): its 40-byte header, JSON metadata (length at
+/// byte 16), records and SHA-256 trailer. Two times in five the metadata is
+/// mutated as JSON and its length fixed, else the bytes (biased to the header
+/// and metadata); the trailer is recomputed four times in five, so most
+/// mutants reach the checks behind the checksum.
+pub fn rcache(rng: &mut Pcg32, data: &mut Vec<u8>) {
+    const HEADER: usize = 40;
+    const TRAILER: usize = 32;
+    if data.len() < HEADER + TRAILER {
+        bytes(rng, data);
+        return;
+    }
+    let mut body = data[..data.len() - TRAILER].to_vec();
+    let meta_len = u32::from_le_bytes([body[16], body[17], body[18], body[19]]) as usize;
+    if chance(rng, 0.4) && HEADER + meta_len <= body.len() {
+        let mut meta = body[HEADER..HEADER + meta_len].to_vec();
+        json(rng, &mut meta);
+        let rest = body.split_off(HEADER + meta_len);
+        body.truncate(HEADER);
+        body[16..20].copy_from_slice(&(meta.len() as u32).to_le_bytes());
+        body.extend_from_slice(&meta);
+        body.extend_from_slice(&rest);
+    } else {
+        header_biased(rng, &mut body, (HEADER + meta_len).min(4096));
+    }
+    if chance(rng, 0.8) {
+        let sum = radcache::brdf::library::sha256(&body);
+        body.extend_from_slice(&sum);
+    } else {
+        body.extend_from_slice(&data[data.len() - TRAILER..]);
+    }
+    *data = body;
+}
+
 /// One mutation biased to a binary file's header (EXR attributes, the RGL
 /// tensor file's field table, MERL's dimensions): three times in four
 /// inside its first `header` bytes.

@@ -41,6 +41,8 @@ enum Format {
     Header(usize),
     /// A header-first binary file with an FNV-1a trailer (`.hsh` tables).
     Checksummed(usize),
+    /// A cache file (`.rcache`: JSON metadata, SHA-256 trailer).
+    Rcache,
 }
 
 /// The real entry point a target drives.
@@ -61,7 +63,22 @@ enum Entry {
     Descriptor,
     /// Every baked table of `brdfs/baked/` read.
     Table,
+    /// `radcache render cbox.gltf --cache-in cache.rcache` with the seed's
+    /// settings (`CACHE_ARGS` and its integrator), then `radcache cache info`.
+    CacheIn,
 }
+
+/// The settings cache seeds are filled with (and mutants rendered at).
+const CACHE_ARGS: [&str; 8] = [
+    "--width",
+    "12",
+    "--spp",
+    "1",
+    "--threads",
+    "1",
+    "--gather",
+    "4",
+];
 
 /// One seed: files staged in the work folder, one of which is mutated.
 pub struct Seed {
@@ -344,6 +361,10 @@ fn glb_seeds() -> Vec<Seed> {
             (
                 "box_animated",
                 "gltf/BoxAnimated/glTF-Binary/BoxAnimated.glb",
+            ),
+            (
+                "interpolation",
+                "gltf/InterpolationTest/glTF-Binary/InterpolationTest.glb",
             ),
         ] {
             seeds.push(Seed {
@@ -670,6 +691,38 @@ fn table_seeds() -> Vec<Seed> {
     seeds
 }
 
+/// Cache files of both caches on the Cornell box, filled at `CACHE_ARGS`;
+/// the seed's first line names its integrator.
+fn rcache_seeds() -> Vec<Seed> {
+    let scene = repo().join("scenes/cbox_glossy");
+    let mut seeds = Vec::new();
+    for integrator in ["radiance-cache", "irradiance-cache"] {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("fuzz-rcache-{integrator}"));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("cache seed folder");
+        let out = dir.join("cache.rcache");
+        let mut args: Vec<String> = ["radcache", "cache", "fill"].map(String::from).to_vec();
+        args.push(path_string(&scene.join("cbox.gltf")));
+        args.extend(["-q", "--integrator", integrator, "-o"].map(String::from));
+        args.push(path_string(&out));
+        args.extend(CACHE_ARGS.map(String::from));
+        use clap::Parser;
+        let cli = radcache::cli::Cli::try_parse_from(args).expect("cache fill arguments");
+        radcache::commands::run(cli).expect("cache fill of a seed");
+        seeds.push(Seed {
+            label: integrator.into(),
+            files: vec![
+                ("cbox.gltf".into(), read(&scene.join("cbox.gltf"))),
+                ("cbox.bin".into(), read(&scene.join("cbox.bin"))),
+                ("cache.rcache".into(), read(&out)),
+                ("integrator".into(), integrator.as_bytes().to_vec()),
+            ],
+            mutated: 2,
+        });
+    }
+    seeds
+}
+
 /// Memory per byte of a textured scene: the loader's own ceiling
 /// (`MAX_PIXELS_PER_ENCODED_BYTE` pixels per byte, each decoded to at most
 /// 16 bytes and converted to a 16-byte f32 RGBA texel).
@@ -758,6 +811,14 @@ pub fn all() -> Vec<Target> {
             1000,
             table_seeds,
         ),
+        target(
+            "rcache",
+            Format::Rcache,
+            Entry::CacheIn,
+            64,
+            300,
+            rcache_seeds,
+        ),
     ]
 }
 
@@ -807,6 +868,7 @@ impl Target {
                 Format::Csv => mutate::csv(&mut rng, data),
                 Format::Header(n) => mutate::header_biased(&mut rng, data, n),
                 Format::Checksummed(n) => mutate::checksummed(&mut rng, data, n),
+                Format::Rcache => mutate::rcache(&mut rng, data),
             }
         }
         Mutant {
@@ -939,6 +1001,37 @@ impl Target {
                     }
                 }
                 Ok(Outcome::Loaded)
+            }
+            Entry::CacheIn => {
+                let out = work.join("out.exr");
+                let integrator = mutant
+                    .files
+                    .get(3)
+                    .map(|(_, b)| String::from_utf8_lossy(b).into_owned())
+                    .unwrap_or_default();
+                let cache = path_string(&work.join("cache.rcache"));
+                let mut args = vec![
+                    "render".to_string(),
+                    path_string(&work.join("cbox.gltf")),
+                    "--integrator".into(),
+                    integrator,
+                    "--cache-in".into(),
+                    cache.clone(),
+                    "-o".into(),
+                    path_string(&out),
+                ];
+                args.extend(CACHE_ARGS.map(String::from));
+                let outcome = cli(&args, work, &out, || {
+                    let image = radcache::image_io::read_exr(&out)
+                        .map_err(|e| format!("reading the output: {e}"))?;
+                    if image.pixels.iter().any(|p| !p.is_finite()) {
+                        return Err("a non-finite pixel in the output".into());
+                    }
+                    Ok(())
+                })?;
+                // `cache info`'s reader: the same checks without the scene's.
+                clean(work, radcache::cache::file::read(Path::new(&cache)))?;
+                Ok(outcome)
             }
             Entry::Table => {
                 let Some(library) = clean(work, Library::open(&work.join("brdfs"), &data))? else {

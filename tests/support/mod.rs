@@ -1,12 +1,13 @@
 //! Helpers shared by the integration tests (one folder, included by each
 //! test crate as `mod support;`): a deterministic random number generator,
-//! the chi-square goodness-of-fit harness ([`chi2`]), small analytic
+//! the chi-square goodness-of-fit harness ([`chi2`]), the binary's runner ([`cli`]), small analytic
 //! scenes ([`scenes`]) and the third-party data folder ([`data`]).
 
 // Each test crate uses a subset of these helpers.
 #![allow(dead_code)]
 
 pub mod chi2;
+pub mod cli;
 pub mod data;
 pub mod scenes;
 

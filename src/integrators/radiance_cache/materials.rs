@@ -223,6 +223,21 @@ fn shade_material(
     }
 }
 
+/// Hex SHA-256 of a material's HSH table(s), empty when it has none: a cache
+/// file records it, so its records are never shaded through another table.
+pub fn table_hash(s: &MaterialShading) -> String {
+    use sha2::{Digest, Sha256};
+    let tables = [&s.table, &s.base_table];
+    if tables.iter().all(|t| t.is_none()) {
+        return String::new();
+    }
+    let mut h = Sha256::new();
+    for t in tables.iter().copied().flatten() {
+        h.update(t.fingerprint());
+    }
+    crate::brdf::library::hex(&h.finalize())
+}
+
 /// Table shading of `brdf` at `bands` (clamped to 2..=10) from its report.
 pub(super) fn table_shading(
     brdf: &crate::brdf::AnyBrdf,

@@ -56,9 +56,10 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::brdf::AnyBrdf;
+use crate::cache::overture::PassPlan;
 use crate::cache::radiance::{
-    fill_radiance, irradiance, shade_base_clamped, shade_clamped, FillContext, MaterialShading,
-    RadianceCache, ShadingMode,
+    extend_radiance, fill_radiance, irradiance, shade_base_clamped, shade_clamped, FillContext,
+    MaterialShading, RadianceCache, ShadingMode,
 };
 use crate::cache::radiance_gather::BoundaryTables;
 use crate::cache::{LookupCounters, Metric};
@@ -290,6 +291,75 @@ impl RadianceCacheIntegrator<'_> {
     }
 }
 
+/// What a radiance-cache render starts from when it reads a cache file
+/// (`--cache-in`): the records, and the decisions of the render that made
+/// them, which the records depend on (each material's shading and band
+/// count) or which its final pass used (k per material).
+pub struct RadianceInput {
+    pub cache: RadianceCache,
+    pub materials: Vec<MaterialShading>,
+    /// k per material; `None` while the fill is unfinished (the
+    /// vertex-sample pilot runs once the overture is complete).
+    pub vertex_samples: Option<Vec<u32>>,
+    /// Seconds spent re-baking the materials' tables.
+    pub bake_seconds: f64,
+    /// Rays the fill has spent so far ([`crate::cache::file::CacheMeta::fill_rays`]).
+    pub fill_rays: u64,
+}
+
+/// The materials' shading a cache file's `choices` record, re-baked for
+/// `scene` and checked: the same mode and band count as this build's bake,
+/// or a table the band pilot admitted, and the same table fingerprint; and
+/// the per-material k. The error names the first material that differs.
+pub fn input_materials(
+    scene: &Scene,
+    settings: &RenderSettings,
+    choices: &[crate::cache::file::MaterialChoice],
+) -> Result<(Vec<MaterialShading>, Vec<u32>), String> {
+    let rc = &settings.radiance;
+    let shaded = material_shading(scene, rc.tolerance, rc.bands);
+    if choices.len() != shaded.len() {
+        return Err(format!(
+            "band layout differs: {} materials in the file, {} in the scene",
+            choices.len(),
+            shaded.len()
+        ));
+    }
+    let brdf = |i: usize| scene.materials[i].brdf_at(&scene.textures, glam::Vec2::ZERO);
+    let mut materials = Vec::with_capacity(shaded.len());
+    let mut vertex_samples = Vec::with_capacity(shaded.len());
+    for (i, (choice, (shading, report))) in choices.iter().zip(&shaded).enumerate() {
+        let name = &scene.materials[i].name;
+        let m = if shading.mode == choice.mode && shading.bands == choice.bands {
+            shading.clone()
+        } else if let (ShadingMode::Table, Some(report), 2..=crate::hsh::MAX_BANDS) =
+            (choice.mode, report, choice.bands)
+        {
+            // A material the band pilot admitted at `bands`.
+            table_shading(&brdf(i), choice.bands, report)
+        } else {
+            return Err(format!(
+                "band layout differs: material {i} {name:?} is {:?} at {} bands in the file, {:?} at {} here",
+                choice.mode, choice.bands, shading.mode, shading.bands
+            ));
+        };
+        if materials::table_hash(&m) != choice.table_hash {
+            return Err(format!(
+                "band layout differs: material {i} {name:?}'s HSH table is not the one the file was made with"
+            ));
+        }
+        if !(1..=64).contains(&choice.vertex_samples) {
+            return Err(format!(
+                "material {i} {name:?}: vertex samples {} out of range 1..=64",
+                choice.vertex_samples
+            ));
+        }
+        materials.push(m);
+        vertex_samples.push(choice.vertex_samples);
+    }
+    Ok((materials, vertex_samples))
+}
+
 /// The phases of a radiance-cache render, in order (`docs/radiance-cache.md`):
 /// bake the BRDF tables, run the band pilot, fill the cache (overture
 /// passes), choose the vertex samples, render the final pass.
@@ -299,22 +369,74 @@ pub fn render_radiance_cache(
     settings: &RenderSettings,
     show_progress: bool,
 ) -> (RenderOutput, RadianceCacheReport) {
+    let plan = PassPlan::all(settings);
+    let (out, report) =
+        run_radiance_cache(scene, camera, settings, show_progress, None, &plan, true);
+    (
+        out.unwrap_or_else(|| unreachable!("the final pass ran")),
+        report,
+    )
+}
+
+/// [`render_radiance_cache`] from a cache file's `input` (the band pilot is
+/// skipped: its decisions are the file's; k comes from the file once
+/// chosen), running the overture passes `plan` only (none: the file covers
+/// the view; a share: one process's part of a distributed pass, returned
+/// as the report's cache), the vertex-sample pilot when the plan completes
+/// the overture and k is not chosen yet, and the final pass when
+/// `final_pass` (the caller makes sure the overture is then complete).
+pub fn run_radiance_cache(
+    scene: &Scene,
+    camera: &PerspectiveCamera,
+    settings: &RenderSettings,
+    show_progress: bool,
+    input: Option<RadianceInput>,
+    plan: &PassPlan,
+    final_pass: bool,
+) -> (Option<RenderOutput>, RadianceCacheReport) {
     let params = PathParams {
         max_depth: settings.max_depth,
         rr_depth: settings.rr_depth,
     };
     let rc = &settings.radiance;
 
-    // Bake: each material's shading mode and HSH table at its band count.
-    let start = Instant::now();
-    let shaded = material_shading(scene, rc.tolerance, rc.bands);
-    let bake_seconds = start.elapsed().as_secs_f64();
-
-    // Band pilot: materials the tolerance rejects, cached where the scene
-    // shows records err less than path tracing them.
-    let start = Instant::now();
-    let (materials, pilot, pilot_counters) = band_pilot_phase(scene, camera, settings, &shaded);
-    let pilot_seconds = start.elapsed().as_secs_f64();
+    let prior_rays = input.as_ref().map_or(0, |i| i.fill_rays);
+    let (materials, pilot, pilot_counters, bake_seconds, pilot_seconds, initial, loaded_k) =
+        match input {
+            Some(input) => {
+                let none = vec![None; input.materials.len()];
+                (
+                    input.materials,
+                    none,
+                    Counters::default(),
+                    input.bake_seconds,
+                    0.0,
+                    Some(input.cache),
+                    input.vertex_samples,
+                )
+            }
+            None => {
+                // Bake: each material's shading mode and HSH table at its band count.
+                let start = Instant::now();
+                let shaded = material_shading(scene, rc.tolerance, rc.bands);
+                let bake_seconds = start.elapsed().as_secs_f64();
+                // Band pilot: materials the tolerance rejects, cached where the scene
+                // shows records err less than path tracing them.
+                let start = Instant::now();
+                let (materials, pilot, pilot_counters) =
+                    band_pilot_phase(scene, camera, settings, &shaded);
+                let pilot_seconds = start.elapsed().as_secs_f64();
+                (
+                    materials,
+                    pilot,
+                    pilot_counters,
+                    bake_seconds,
+                    pilot_seconds,
+                    None,
+                    None,
+                )
+            }
+        };
 
     // Gather tables for the largest band count any material's records use.
     let start = Instant::now();
@@ -322,7 +444,7 @@ pub fn render_radiance_cache(
     let tables = BoundaryTables::hsh(rc.gather_theta as usize, rc.gather_phi as usize, max_bands);
     let bake_seconds = bake_seconds + start.elapsed().as_secs_f64();
 
-    // Overture: fill the cache.
+    // Overture: fill the cache (or extend a loaded one for this view).
     let start = Instant::now();
     let ctx = FillContext {
         scene,
@@ -332,10 +454,29 @@ pub fn render_radiance_cache(
         tables: &tables,
         probes: rc.probes,
     };
-    let (cache, fill) = fill_radiance(&ctx, &super::gather_estimator(scene, params));
+    let estimator = super::gather_estimator(scene, params);
+    let (cache, fill) = match initial {
+        Some(cache) if plan.passes.is_empty() => (cache, Default::default()),
+        Some(cache) => extend_radiance(&ctx, &estimator, cache, plan),
+        None if *plan == PassPlan::all(settings) => fill_radiance(&ctx, &estimator),
+        None => {
+            let c = &settings.cache;
+            let empty = RadianceCache {
+                use_gradients: c.use_gradients,
+                rotation: rc.rotation,
+                min_quality: c.quality * c.quality_adjustment,
+                ..RadianceCache::default()
+            };
+            extend_radiance(&ctx, &estimator, empty, plan)
+        }
+    };
+    let overture_complete =
+        plan.share.is_none() && plan.passes.end >= settings.cache.overture_spacings.len();
+    let spent = |c: &Counters| c.rays + c.shadow_rays;
+    let fill_rays = prior_rays + spent(&fill.counters) + spent(&pilot_counters);
     let overture_seconds = start.elapsed().as_secs_f64();
 
-    // Vertex samples: k per material, fixed or from the vertex-sample pilot.
+    // Vertex samples: k per material, fixed, from the file, or from the vertex-sample pilot.
     let c = &settings.cache;
     let counters = LookupCounters::default();
     let fixed = vec![rc.vertex_samples.fixed_or_default(); materials.len()];
@@ -353,10 +494,13 @@ pub fn render_radiance_cache(
     };
     let start = Instant::now();
     let mut vertex_sample_counters = Counters::default();
-    let vertex_samples = match rc.vertex_samples {
-        VertexSamples::Auto => {
-            let spent = |c: &Counters| c.rays + c.shadow_rays;
-            let fixed_rays = spent(&fill.counters) + spent(&pilot_counters);
+    let vertex_samples = match (loaded_k, rc.vertex_samples) {
+        (Some(k), _) => VertexSampleReport {
+            vertex_samples: k,
+            ..VertexSampleReport::default()
+        },
+        (None, VertexSamples::Auto) if overture_complete => {
+            let fixed_rays = fill_rays;
             // Its lookups are not the final pass's (stats).
             let pilot_lookups = LookupCounters::default();
             let pilot = RadianceCacheIntegrator {
@@ -372,7 +516,7 @@ pub fn render_radiance_cache(
                 &mut vertex_sample_counters,
             )
         }
-        VertexSamples::Fixed(_) => VertexSampleReport::default(),
+        (None, _) => VertexSampleReport::default(),
     };
     if !vertex_samples.vertex_samples.is_empty() {
         integrator.vertex_samples = &vertex_samples.vertex_samples;
@@ -380,15 +524,17 @@ pub fn render_radiance_cache(
     let vertex_sample_seconds = start.elapsed().as_secs_f64();
 
     // Final pass: read-only lookups.
-    let mut out = render(scene, camera, settings, &integrator, show_progress);
-    let final_seconds = out.seconds;
-    out.seconds += bake_seconds + pilot_seconds + overture_seconds + vertex_sample_seconds;
-    let mut overture = fill.counters;
-    overture.samples = 0;
-    overture.camera_rays = 0;
-    out.counters.merge(&overture);
-    out.counters.merge(&pilot_counters);
-    out.counters.merge(&vertex_sample_counters);
+    let mut out = final_pass.then(|| render(scene, camera, settings, &integrator, show_progress));
+    let final_seconds = out.as_ref().map_or(0.0, |o| o.seconds);
+    if let Some(out) = &mut out {
+        out.seconds += bake_seconds + pilot_seconds + overture_seconds + vertex_sample_seconds;
+        let mut overture = fill.counters;
+        overture.samples = 0;
+        overture.camera_rays = 0;
+        out.counters.merge(&overture);
+        out.counters.merge(&pilot_counters);
+        out.counters.merge(&vertex_sample_counters);
+    }
     let report = RadianceCacheReport {
         materials: scene
             .materials
@@ -407,6 +553,7 @@ pub fn render_radiance_cache(
                         pilot,
                         vertex_samples: integrator.vertex_samples[i],
                         vertex_sample_pilot: vertex_samples.estimates.get(i).cloned().flatten(),
+                        table_hash: materials::table_hash(s),
                     },
                 )
             })
@@ -423,6 +570,8 @@ pub fn render_radiance_cache(
         vertex_sample_prediction: vertex_samples.predicted.clone(),
         final_seconds,
         cache,
+        fill_rays,
+        overture_complete,
     };
     (out, report)
 }

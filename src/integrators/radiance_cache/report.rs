@@ -25,6 +25,10 @@ pub struct RadianceCacheReport {
     /// Its model's prediction (`--vertex-samples auto`).
     pub vertex_sample_prediction: Option<VertexSamplePrediction>,
     pub final_seconds: f64,
+    /// Rays spent filling, cumulated over the cache files it started from.
+    pub fill_rays: u64,
+    /// Whether every overture pass of this view is merged.
+    pub overture_complete: bool,
 }
 
 /// Per-material summary for the stats.
@@ -46,6 +50,9 @@ pub struct MaterialShadingSummary {
     /// The vertex-sample pilot's measurement (materials it estimated k for).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub vertex_sample_pilot: Option<VertexSampleEstimate>,
+    /// Fingerprint of its HSH table(s) (cache files; empty: none).
+    #[serde(skip)]
+    pub table_hash: String,
 }
 
 impl RadianceCacheReport {
