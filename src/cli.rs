@@ -312,16 +312,17 @@ pub struct RenderArgs {
     /// Frames per second of --frames.
     #[arg(long, value_name = "F", default_value_t = 24.0, requires = "frames")]
     pub fps: f64,
-    /// Cache integrators with --frames: carry the cache from frame to frame while the
-    /// scene (everything but the camera) is unchanged — each frame only adds records
-    /// where its view lacks coverage; a frame whose scene moved starts a fresh cache.
+    /// Cache integrators with --frames: carry the cache from frame to frame. The
+    /// radiance cache keeps each record's gather, drops records that moving geometry
+    /// reaches and re-traces what it saw, plus the oldest --refresh share of cells;
+    /// the irradiance cache carries its records while nothing moves.
     #[arg(long, value_name = "on|off", default_value = "on", value_parser = parse_on_off,
           action = clap::ArgAction::Set)]
     pub temporal: bool,
-    /// Set by the sequence for its frames: `--cache-in` may be missing (the first
-    /// frame) or made for another scene (geometry moved): then a fresh cache.
-    #[arg(skip)]
-    pub carry_cache: bool,
+    /// Share of each carried radiance record's gather cells re-traced per frame,
+    /// oldest first (0 to 1; Tawara et al. 2004).
+    #[arg(long, value_name = "SHARE", default_value_t = 0.1, value_parser = parse_share)]
+    pub refresh: f32,
     /// Render only pixels x in [X0, X1), y in [Y0, Y1); each keeps its value in
     /// the full render, and the EXR's data window is the crop (`radcache assemble`).
     #[arg(long, value_name = "X0,Y0,X1,Y1")]
@@ -442,5 +443,13 @@ fn parse_on_off(s: &str) -> Result<bool, String> {
         "on" => Ok(true),
         "off" => Ok(false),
         _ => Err(format!("expected `on` or `off`, got `{s}`")),
+    }
+}
+
+/// A share in [0, 1].
+fn parse_share(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
+        _ => Err(format!("expected a share from 0 to 1, got `{s}`")),
     }
 }

@@ -555,7 +555,7 @@ fn work(name: &str) -> PathBuf {
 #[test]
 fn a_frame_equals_the_static_scene_at_its_pose() {
     let dir = work("static-pose");
-    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cbox_glossy");
+    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cbox_animated");
     let mut gltf: Value =
         serde_json::from_slice(&std::fs::read(src.join("cbox_animated.gltf")).expect("gltf"))
             .expect("json");
@@ -613,7 +613,7 @@ fn a_frame_equals_the_static_scene_at_its_pose() {
 fn frame_sequences_name_their_outputs_and_refuse_bad_input() {
     let dir = work("sequence");
     let scene =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cbox_glossy/cbox_animated.gltf");
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cbox_animated/cbox_animated.gltf");
     let scene = scene.display().to_string();
     let out_name = dir.join("f_###.exr").display().to_string();
     let stats = dir.join("seq.json").display().to_string();
@@ -713,15 +713,16 @@ fn frame_sequences_name_their_outputs_and_refuse_bad_input() {
     }
 }
 
-/// `--temporal on` carries the cache while only the camera moves (every
-/// frame after the first starts from the previous records and adds to
-/// them), starts afresh while the sphere moves; frame 0, and every frame
-/// with `--temporal off`, equal the frame rendered alone, bit for bit.
+/// `--temporal on` carries the cache from frame to frame (every frame after
+/// the first starts from the previous records; while only the camera moves
+/// none is dropped, while the sphere moves those it reaches are); frame 0,
+/// and every frame with `--temporal off`, equal the frame rendered alone,
+/// bit for bit.
 #[test]
 fn temporal_cache_carries_across_camera_only_frames() {
     let dir = work("temporal");
     let scene =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cbox_glossy/cbox_animated.gltf");
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/cbox_animated/cbox_animated.gltf");
     let scene = scene.display().to_string();
     let opts = [
         "--integrator",
@@ -759,7 +760,7 @@ fn temporal_cache_carries_across_camera_only_frames() {
     };
     let on = run("camera", "on", "0..3", "on");
     let reuse: Vec<bool> = (0..4)
-        .map(|i| on["frames"][i]["temporal_reuse"] == true)
+        .map(|i| on["frames"][i]["temporal_carried"] == true)
         .collect();
     assert_eq!(reuse, [false, true, true, true]);
     let records: Vec<u64> = (0..4)
@@ -769,8 +770,17 @@ fn temporal_cache_carries_across_camera_only_frames() {
         records.windows(2).all(|w| w[1] >= w[0]),
         "records {records:?}"
     );
+    assert!((1..4).all(|i| on["frames"][i]["temporal"]["records_dropped"] == 0));
     let moving = run("all", "on", "0..2", "moving");
-    assert!((0..3).all(|i| moving["frames"][i]["temporal_reuse"] == false));
+    assert!((1..3).all(|i| moving["frames"][i]["temporal_carried"] == true));
+    let dropped: u64 = (1..3)
+        .map(|i| {
+            moving["frames"][i]["temporal"]["records_dropped"]
+                .as_u64()
+                .unwrap_or(0)
+        })
+        .sum();
+    assert!(dropped > 0, "{moving}");
     run("camera", "off", "0..3", "off");
     for f in 0..4 {
         run("camera", "off", &format!("{f}..{f}"), &format!("alone{f}"));

@@ -208,7 +208,7 @@ fn farm_frames_match_one_process() {
     }
     let dir = temp_dir("frames");
     let farm = dir.join("farm");
-    let scene = repo("scenes/cbox_glossy/cbox_animated.gltf");
+    let scene = repo("scenes/cbox_animated/cbox_animated.gltf");
     let scene = scene.to_str().unwrap();
     let options = [
         "--integrator",

@@ -132,9 +132,56 @@ pub fn horizon_sector(x: f32, y: f32) -> usize {
     2 * q + usize::from(v >= u)
 }
 
-/// Traces the M × N gather rays of `q`, each through `estimate` (radiance
-/// arriving along the ray and its first-hit distance; a non-finite radiance
-/// counts as zero), into `strata`; returns the distance statistics.
+/// Traces cell `index` (`j · N + k`) of `q`'s grid through `estimate`: the
+/// radiance arriving along its ray (a non-finite value counts as zero) and
+/// the first-hit distance. The cell's sampler stream depends only on (seed,
+/// key, index), so a cell re-traced in an unchanged scene returns the same
+/// value (the temporal cache relies on it, `temporal.rs`).
+#[inline]
+pub fn trace_cell<E>(
+    q: &HemisphereQuery,
+    index: usize,
+    estimate: &E,
+    counters: &mut Counters,
+) -> (Rgb, f32)
+where
+    E: Fn(&GatherRay, &mut Sampler, &mut Counters) -> (Rgb, f32),
+{
+    let (m, n) = q.strata;
+    let mut sampler = Sampler::new(q.seed, DOMAIN_GATHER, q.key, index as u32);
+    let u = sampler.next_2d();
+    let local = stratum_direction((index / n, index % n), (m, n), u);
+    let ray = GatherRay {
+        from: q.p,
+        ray: cell_ray(q, local),
+        depth: q.depth,
+    };
+    let (l, t) = estimate(&ray, &mut sampler, counters);
+    (if l.is_finite() { l } else { Rgb::ZERO }, t)
+}
+
+/// The world ray of a cell's local direction.
+#[inline]
+fn cell_ray(q: &HemisphereQuery, local: Vec3) -> Ray {
+    spawn_ray(q.p, q.ng, q.frame.from_local(local).normalize())
+}
+
+/// Local direction of cell `index` of `q`'s grid (its jitter re-drawn from
+/// the cell's stream, as [`trace_cell`] draws it).
+#[inline]
+pub fn cell_direction(q: &HemisphereQuery, index: usize) -> Vec3 {
+    let (m, n) = q.strata;
+    let u = Sampler::new(q.seed, DOMAIN_GATHER, q.key, index as u32).next_2d();
+    stratum_direction((index / n, index % n), (m, n), u)
+}
+
+/// The world ray cell `index` of `q` traces.
+pub fn cell_world_ray(q: &HemisphereQuery, index: usize) -> Ray {
+    cell_ray(q, cell_direction(q, index))
+}
+
+/// Traces the M × N gather rays of `q`, each through [`trace_cell`], into
+/// `strata`; returns the distance statistics.
 pub fn gather_strata<E>(
     q: &HemisphereQuery,
     strata: &mut Strata,
@@ -147,40 +194,40 @@ where
     let (m, n) = q.strata;
     strata.radiance.clear();
     strata.distance.clear();
+    // One jittered ray per cell, row-major (j, k).
+    for index in 0..m * n {
+        let (l, t) = trace_cell(q, index, estimate, counters);
+        strata.radiance.push(l);
+        strata.distance.push(t);
+    }
+    summarize(q, &strata.distance)
+}
+
+/// The distance statistics of `q`'s cells with first-hit distances
+/// `distance` (each cell's direction re-drawn from its stream).
+pub fn summarize(q: &HemisphereQuery, distance: &[f32]) -> StrataSummary {
     let cos_limit = RADIUS_MAX_THETA_DEGREES.to_radians().cos();
     let cos_horizon = HORIZON_THETA_DEGREES.to_radians().cos();
     let (mut min_distance, mut inverse_sum, mut counted) = (f32::INFINITY, 0.0f64, 0u32);
     let mut horizon = [f32::INFINITY; HORIZON_SECTORS];
-
-    // One jittered ray per cell, row-major (j, k).
-    for j in 0..m {
-        for k in 0..n {
-            let index = (j * n + k) as u32;
-            let mut sampler = Sampler::new(q.seed, DOMAIN_GATHER, q.key, index);
-            let u = sampler.next_2d();
-            let local = stratum_direction((j, k), (m, n), u);
-            let dir = q.frame.from_local(local).normalize();
-            let ray = GatherRay {
-                from: q.p,
-                ray: spawn_ray(q.p, q.ng, dir),
-                depth: q.depth,
-            };
-            let (l, t) = estimate(&ray, &mut sampler, counters);
-            let l = if l.is_finite() { l } else { Rgb::ZERO };
-            strata.radiance.push(l);
-            strata.distance.push(t);
-
-            // Distances that bound the radius, and the near-horizon occluders.
-            if local.z >= cos_limit && t.is_finite() {
-                min_distance = min_distance.min(t);
-                inverse_sum += 1.0 / f64::from(t.max(1e-6));
-                counted += 1;
-            }
-            if local.z < cos_horizon && t.is_finite() {
-                let sin_t = ((j as f32 + u.x) / m as f32).sqrt();
-                let sector = horizon_sector(local.x, local.y);
-                horizon[sector] = horizon[sector].min(t * sin_t);
-            }
+    for (index, &t) in distance.iter().enumerate() {
+        if !t.is_finite() {
+            continue;
+        }
+        let (m, n) = q.strata;
+        let u = Sampler::new(q.seed, DOMAIN_GATHER, q.key, index as u32).next_2d();
+        let j = index / n;
+        let local = stratum_direction((j, index % n), (m, n), u);
+        // Distances that bound the radius, and the near-horizon occluders.
+        if local.z >= cos_limit {
+            min_distance = min_distance.min(t);
+            inverse_sum += 1.0 / f64::from(t.max(1e-6));
+            counted += 1;
+        }
+        if local.z < cos_horizon {
+            let sin_t = ((j as f32 + u.x) / m as f32).sqrt();
+            let sector = horizon_sector(local.x, local.y);
+            horizon[sector] = horizon[sector].min(t * sin_t);
         }
     }
     let harmonic_distance = if counted > 0 && inverse_sum > 0.0 {

@@ -47,6 +47,7 @@ pub mod overture;
 pub mod radiance;
 pub mod radiance_gather;
 pub mod radius;
+pub mod temporal;
 pub mod weights;
 
 pub use counters::LookupCounters;

@@ -85,8 +85,9 @@ use super::overture::{
     neighbour_clamp_spheres, pixel_footprint, run_passes, FillReport, OvertureRecords, PassPlan,
     PassTile,
 };
-use super::radiance_gather::{gather_radiance, BoundaryTables};
+use super::radiance_gather::{gather_radiance, project_strata, BoundaryTables, RadianceGather};
 use super::radius::RadiusRule;
+use super::temporal::{budget, refresh_cells, CellRefresh, Motion, StoredStrata, StrataSite};
 use super::{Metric, SphereIndex, MIN_WEIGHT};
 use crate::brdf::hsh_table::HshBrdfTable;
 use crate::color::Rgb;
@@ -220,6 +221,9 @@ pub struct RadianceCache {
     /// Exact rotation or the first-order rotational-gradient update; with
     /// `Gradient` each record also stores ∂Λ/∂θ_x and ∂Λ/∂θ_y.
     pub rotation: RotationMode,
+    /// Each record's gather cells, kept for a temporal cache
+    /// ([`super::temporal`]); empty otherwise.
+    pub strata: StoredStrata,
 }
 
 /// What one lookup interpolated.
@@ -437,6 +441,7 @@ impl RadianceCache {
                 .iter()
                 .map(SphereIndex::memory_bytes)
                 .sum::<usize>()
+            + self.strata.memory_bytes()
     }
 
     /// Record count per band count (index = bands).
@@ -536,6 +541,8 @@ pub struct FillContext<'a> {
     pub tables: &'a BoundaryTables,
     /// BRDF samples followed from non-cached camera hits to place depth-2 records.
     pub probes: u32,
+    /// Keep new records' gather cells ([`RadianceCache::strata`]).
+    pub keep_strata: bool,
 }
 
 /// Records one overture tile makes: headers and their coefficient data.
@@ -543,6 +550,7 @@ pub struct FillContext<'a> {
 pub struct TileRecords {
     records: Vec<RadianceRecord>,
     data: Vec<f32>,
+    strata: StoredStrata,
 }
 
 type Tile = PassTile<TileRecords>;
@@ -555,6 +563,7 @@ impl RadianceCache {
         self.append(TileRecords {
             records: part.records,
             data: part.data,
+            strata: part.strata,
         })
     }
 }
@@ -572,6 +581,7 @@ impl OvertureRecords for RadianceCache {
         let n = tile.records.len();
         self.records.extend(tile.records);
         self.data.extend(tile.data);
+        self.strata.append(tile.strata);
         n
     }
     fn neighbour_clamp(&mut self, first_new: usize) -> u64 {
@@ -764,6 +774,21 @@ struct Site {
     key: u32,
 }
 
+impl Site {
+    /// The gather query of a record at this site.
+    fn query(&self, ctx: &FillContext) -> HemisphereQuery {
+        HemisphereQuery {
+            p: self.p,
+            frame: self.frame,
+            ng: self.ng,
+            depth: u32::from(self.depth),
+            strata: (ctx.tables.theta_strata, ctx.tables.phi_strata),
+            seed: ctx.settings.seed,
+            key: self.key,
+        }
+    }
+}
+
 /// Look up at a site; on a miss gather a record there.
 #[allow(clippy::too_many_arguments)]
 fn visit_site<E>(
@@ -794,57 +819,245 @@ fn visit_site<E>(
         }
         out.stats.slot_records += 1;
     }
-    let query = HemisphereQuery {
-        p: site.p,
-        frame: site.frame,
-        ng: site.ng,
-        depth: u32::from(site.depth),
-        strata: (ctx.tables.theta_strata, ctx.tables.phi_strata),
-        seed: ctx.settings.seed,
-        key: site.key,
-    };
+    let query = site.query(ctx);
     let rotational = cache.rotation == RotationMode::Gradient;
-    let rule = RadiusRule::new(&ctx.settings.cache);
     let record = crate::with_band_count!(site.bands, N2 => {
         let g = gather_radiance::<N2, E>(ctx.tables, &query, rotational, strata, estimate, &mut out.stats.counters);
-        // Validity radius (`radius.rs`): gradient limit on each channel's λ₀.
-        let distances = (g.min_distance, g.harmonic_distance);
-        let r = rule.radius(distances, |radius| g.limit_radius(radius), site.bands, site.footprint);
-        out.stats.gradient_limited += r.gradient_limited;
-        let (mut gt, mut gb) = (g.grad_t, g.grad_b);
-        if let Some(scale) = r.gradient_scale {
-            for ch in gt.channels.iter_mut().chain(gb.channels.iter_mut()) {
-                for v in &mut ch.0 {
-                    *v *= scale;
-                }
-            }
-        }
-        let offset = out.new.data.len() as u32;
-        let blocks = [&g.coefficients, &gt, &gb, &g.rot_x, &g.rot_y];
-        for block in &blocks[..RadianceCache::blocks(cache.rotation) / 3] {
-            for ch in &block.channels {
-                out.new.data.extend_from_slice(&ch.0);
-            }
-        }
-        RadianceRecord {
-            p: site.p,
-            frame: site.frame,
-            radius: r.radius,
-            geometric_radius: r.geometric,
-            pixel_footprint: site.footprint,
-            offset,
-            bands: site.bands as u8,
-            depth: site.depth,
-            pass: pass as u16,
-            pixel: [x as u16, y as u16],
-            horizon: g.horizon,
-            noise: g.noise,
-        }
+        let (record, limited) = record_of(ctx.settings, cache.rotation, site, &g, (pass, x, y), &mut out.new.data);
+        out.stats.gradient_limited += limited;
+        record
     });
     if let Some(r) = record {
         out.stats.gather_rays += (ctx.tables.theta_strata * ctx.tables.phi_strata) as u64;
         out.new.records.push(r);
+        if ctx.keep_strata {
+            if out.new.strata.cells == 0 {
+                out.new.strata.cells = strata.radiance().len();
+            }
+            let kept = StrataSite {
+                ng: site.ng,
+                key: site.key,
+            };
+            out.new
+                .strata
+                .push(kept, strata.radiance(), strata.distance());
+        }
     }
+}
+
+/// The record of gather `g` at `site` (placed by overture pass `pass` at
+/// pixel (x, y)): the validity radius (`radius.rs`, with the gradient limit
+/// on each channel's λ₀, and the gradients scaled where the rule says), its
+/// coefficient blocks appended to `data`; and how many channels the
+/// gradient limit bound.
+fn record_of<const N2: usize>(
+    settings: &RenderSettings,
+    rotation: RotationMode,
+    site: &Site,
+    g: &RadianceGather<N2>,
+    (pass, x, y): (usize, usize, usize),
+    data: &mut Vec<f32>,
+) -> (RadianceRecord, u64) {
+    let rule = RadiusRule::new(&settings.cache);
+    let distances = (g.min_distance, g.harmonic_distance);
+    let r = rule.radius(
+        distances,
+        |radius| g.limit_radius(radius),
+        site.bands,
+        site.footprint,
+    );
+    let (mut gt, mut gb) = (g.grad_t, g.grad_b);
+    if let Some(scale) = r.gradient_scale {
+        for ch in gt.channels.iter_mut().chain(gb.channels.iter_mut()) {
+            for v in &mut ch.0 {
+                *v *= scale;
+            }
+        }
+    }
+    let offset = data.len() as u32;
+    let blocks = [&g.coefficients, &gt, &gb, &g.rot_x, &g.rot_y];
+    for block in &blocks[..RadianceCache::blocks(rotation) / 3] {
+        for ch in &block.channels {
+            data.extend_from_slice(&ch.0);
+        }
+    }
+    let record = RadianceRecord {
+        p: site.p,
+        frame: site.frame,
+        radius: r.radius,
+        geometric_radius: r.geometric,
+        pixel_footprint: site.footprint,
+        offset,
+        bands: site.bands as u8,
+        depth: site.depth,
+        pass: pass as u16,
+        pixel: [x as u16, y as u16],
+        horizon: g.horizon,
+        noise: g.noise,
+    };
+    (record, r.gradient_limited)
+}
+
+/// What one frame's temporal update did to a carried radiance cache
+/// ([`super::temporal`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TemporalReport {
+    pub records_carried: usize,
+    /// Dropped: moving geometry within their validity sphere.
+    pub records_dropped: usize,
+    /// Re-projected after re-traced cells of theirs changed.
+    pub records_refreshed: usize,
+    /// Whose radius shrank (coverage may be missing where they were).
+    pub radius_shrunk: usize,
+    pub cells: u64,
+    pub cells_moving: u64,
+    pub cells_oldest: u64,
+    pub moved_triangles: usize,
+    pub counters: Counters,
+    pub seconds: f64,
+}
+
+/// One frame's temporal update of `cache` (its records carried from the
+/// previous frame, each with its cells): drop, re-trace and re-project as
+/// [`super::temporal`] says, at refresh share `refresh`.
+pub fn refresh_radiance<E>(
+    ctx: &FillContext,
+    estimate: &E,
+    cache: &mut RadianceCache,
+    motion: Option<&Motion>,
+    refresh: f32,
+) -> TemporalReport
+where
+    E: Fn(&GatherRay, &mut Sampler, &mut Counters) -> (Rgb, f32) + Sync,
+{
+    use rayon::prelude::*;
+    let start = std::time::Instant::now();
+    let cells = cache.strata.cells;
+    assert_eq!(
+        cache.strata.len(),
+        cache.records.len(),
+        "every carried record keeps its cells"
+    );
+    let mut report = TemporalReport {
+        records_carried: cache.records.len(),
+        moved_triangles: motion.map_or(0, Motion::triangles),
+        ..TemporalReport::default()
+    };
+    if cache.records.is_empty() || cells == 0 {
+        return report;
+    }
+    // 1. Drop records with moving geometry inside their validity sphere.
+    let keep: Vec<bool> = cache
+        .records
+        .iter()
+        .map(|r| motion.is_none_or(|m| !m.meets_sphere(r.p, r.radius)))
+        .collect();
+    report.records_dropped = keep.iter().filter(|&&k| !k).count();
+    if report.records_dropped > 0 {
+        cache.strata.retain(&keep);
+        let mut data = Vec::with_capacity(cache.data.len());
+        let mut records = Vec::with_capacity(cache.records.len());
+        let blocks = RadianceCache::blocks(cache.rotation);
+        for (r, &k) in cache.records.iter().zip(&keep) {
+            if k {
+                let n = blocks * r.n2();
+                let mut r = *r;
+                let from = r.offset as usize;
+                r.offset = data.len() as u32;
+                data.extend_from_slice(&cache.data[from..from + n]);
+                records.push(r);
+            }
+        }
+        cache.records = records;
+        cache.data = data;
+    }
+    // 2–4. Re-trace cells and re-project, records in parallel (each writes
+    // only its own cells and coefficients: the same for any thread count).
+    let per_record = budget(refresh, cells);
+    let rotation = cache.rotation;
+    let blocks = RadianceCache::blocks(rotation);
+    let strata = &mut cache.strata;
+    let mut spans: Vec<(&mut RadianceRecord, &mut [f32])> = Vec::with_capacity(cache.records.len());
+    {
+        // Each record's coefficient span (offsets increase in record order).
+        let mut rest: &mut [f32] = &mut cache.data;
+        let mut at = 0usize;
+        for r in cache.records.iter_mut() {
+            let n = blocks * r.n2();
+            let (_, tail) = rest.split_at_mut(r.offset as usize - at);
+            let (span, tail) = tail.split_at_mut(n);
+            at = r.offset as usize + n;
+            rest = tail;
+            spans.push((r, span));
+        }
+    }
+    let results: Vec<(CellRefresh, bool, Counters)> = spans
+        .into_par_iter()
+        .zip(strata.sites.par_iter())
+        .zip(strata.radiance.par_chunks_mut(cells))
+        .zip(strata.distance.par_chunks_mut(cells))
+        .zip(strata.age.par_chunks_mut(cells))
+        .map_init(Vec::new, |order, (((((record, span), site), l), d), a)| {
+            let mut counters = Counters::default();
+            let site = Site {
+                p: record.p,
+                frame: record.frame,
+                ng: site.ng,
+                depth: record.depth,
+                bands: record.bands as usize,
+                footprint: record.pixel_footprint,
+                key: site.key,
+            };
+            let q = site.query(ctx);
+            let done = refresh_cells(
+                &q,
+                (l, d, a),
+                motion,
+                per_record,
+                estimate,
+                &mut counters,
+                order,
+            );
+            let mut shrunk = false;
+            if done.changed {
+                let summary = super::hemisphere::summarize(&q, d);
+                let placed = (
+                    record.pass as usize,
+                    record.pixel[0] as usize,
+                    record.pixel[1] as usize,
+                );
+                let rotational = rotation == RotationMode::Gradient;
+                let mut data = Vec::with_capacity(span.len());
+                let new = crate::with_band_count!(site.bands, N2 => {
+                    let g = project_strata::<N2>(ctx.tables, &summary, (l, d), rotational);
+                    record_of(ctx.settings, rotation, &site, &g, placed, &mut data).0
+                });
+                if let Some(new) = new {
+                    span.copy_from_slice(&data);
+                    shrunk = new.radius < record.radius;
+                    *record = RadianceRecord {
+                        offset: record.offset,
+                        radius: new.radius.min(record.radius),
+                        geometric_radius: new.geometric_radius.min(record.geometric_radius),
+                        ..new
+                    };
+                }
+            }
+            (done, shrunk, counters)
+        })
+        .collect();
+    for (done, shrunk, counters) in results {
+        report.cells_moving += u64::from(done.moving);
+        report.cells_oldest += u64::from(done.oldest);
+        report.records_refreshed += usize::from(done.changed);
+        report.radius_shrunk += usize::from(shrunk);
+        report.counters.merge(&counters);
+    }
+    report.cells = (cache.records.len() * cells) as u64;
+    let min_quality = cache.min_quality;
+    cache.rebuild_index(min_quality);
+    report.seconds = start.elapsed().as_secs_f64();
+    report
 }
 
 /// Shade a cached vertex: Σ λ_i f_i(wo), clamped at zero per channel; the

@@ -60,7 +60,9 @@
 
 use glam::Vec2;
 
-use super::hemisphere::{gather_strata, GatherRay, HemisphereQuery, Strata, HORIZON_SECTORS};
+use super::hemisphere::{
+    gather_strata, GatherRay, HemisphereQuery, Strata, StrataSummary, HORIZON_SECTORS,
+};
 use crate::color::{luminance, Rgb};
 use crate::hsh::quadrature::gauss_legendre;
 use crate::hsh::{RgbCoefficients, MAX_BANDS, MAX_COEFFICIENTS};
@@ -513,17 +515,35 @@ pub fn gather_radiance<const N2: usize, E>(
 where
     E: Fn(&GatherRay, &mut Sampler, &mut Counters) -> (Rgb, f32),
 {
-    let n = tables.phi_strata;
     debug_assert_eq!(q.strata, (tables.theta_strata, tables.phi_strata));
     let summary = gather_strata(q, strata, estimate, counters);
+    project_strata(
+        tables,
+        &summary,
+        (strata.radiance(), strata.distance()),
+        rotational,
+    )
+}
+
+/// The record of gathered cells (radiance and first-hit distance per cell,
+/// `j · N + k`) with their distance statistics: HSH projection, gradients
+/// and the gather's noise (module doc). A temporal cache calls it again on
+/// a record's partly re-traced cells (`temporal.rs`).
+pub fn project_strata<const N2: usize>(
+    tables: &BoundaryTables,
+    summary: &StrataSummary,
+    (radiance, distance): (&[Rgb], &[f32]),
+    rotational: bool,
+) -> RadianceGather<N2> {
+    let n = tables.phi_strata;
     let mut sums = RgbCoefficients::<N2>::default();
     let mut projected = [[0.0f32; MAX_COEFFICIENTS]; 3];
-    tables.project(N2, strata.radiance(), &mut projected);
+    tables.project(N2, radiance, &mut projected);
     for (s, p) in sums.channels.iter_mut().zip(&projected) {
         s.0.copy_from_slice(&p[..N2]);
     }
     let mut g = [[Vec2::ZERO; MAX_COEFFICIENTS]; 3];
-    tables.gradient(N2, strata.radiance(), strata.distance(), &mut g);
+    tables.gradient(N2, radiance, distance, &mut g);
     let mut grad_t = RgbCoefficients::<N2>::default();
     let mut grad_b = RgbCoefficients::<N2>::default();
     for ((gt, gb), gc) in grad_t
@@ -539,7 +559,7 @@ where
     let mut rot_x = RgbCoefficients::<N2>::default();
     let mut rot_y = RgbCoefficients::<N2>::default();
     if rotational {
-        tables.rotation_gradient(N2, strata.radiance(), &mut g);
+        tables.rotation_gradient(N2, radiance, &mut g);
     } else {
         g = [[Vec2::ZERO; MAX_COEFFICIENTS]; 3];
     }
@@ -554,7 +574,7 @@ where
         }
     }
     let (mut pairs, mut total) = (0.0f64, 0.0f64);
-    for row in strata.radiance().chunks(n) {
+    for row in radiance.chunks(n) {
         let lum = |k: usize| f64::from(luminance(row[k % row.len()]));
         for k in 0..row.len() {
             let curvature = lum(k + 1) - 0.5 * (lum(k) + lum(k + 2));

@@ -77,8 +77,16 @@ fn fill(args: &CacheFillArgs) -> Result<(), Error> {
         None => (None, None, String::new()),
     };
     let fill_start = Instant::now();
-    let (_, mut report) =
-        cache_file::run_cached(scene, camera, settings, !args.quiet, input, &plan, false);
+    let (_, mut report) = cache_file::run_cached(
+        scene,
+        camera,
+        settings,
+        !args.quiet,
+        input,
+        &plan,
+        false,
+        None,
+    );
     let fill_seconds = fill_start.elapsed().as_secs_f64();
     let mut stats = report.to_json();
     let cache_file = cache_file::file_of(

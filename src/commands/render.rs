@@ -13,7 +13,7 @@ use crate::cache::debug::record_view;
 use crate::cli::RenderArgs;
 use crate::error::Error;
 use crate::image_io;
-use crate::integrators::{cache_file, render_with_report};
+use crate::integrators::{cache_file, render_with_report, CacheReport};
 use crate::scene;
 use crate::settings::PixelWindow;
 
@@ -23,13 +23,132 @@ use crate::settings::PixelWindow;
 pub fn run(args: &RenderArgs) -> Result<(), Error> {
     match &args.frames {
         Some(spec) => super::sequence::run(args, spec),
-        None => render_one(args, false).map(|_| ()),
+        None => render_one(args, false, None).map(|_| ()),
     }
 }
 
+/// What a temporal sequence carries from one frame's render to the next
+/// (`sequence.rs`, `cache/temporal.rs`).
+pub struct Carry {
+    pub refresh: f32,
+    state: Option<Carried>,
+}
+
+/// The previous frame's cache and what decides how the next frame reuses it.
+struct Carried {
+    appearance: String,
+    triangles: Vec<[glam::Vec3; 3]>,
+    view: crate::cache::file::View,
+    input: cache_file::CacheInput,
+}
+
+impl Carry {
+    pub fn new(refresh: f32) -> Carry {
+        Carry {
+            refresh,
+            state: None,
+        }
+    }
+}
+
+/// The scene's triangles as vertex triples (the motion test's input).
+fn triangles(scene: &scene::Scene) -> Vec<[glam::Vec3; 3]> {
+    let p = &scene.mesh.positions;
+    scene
+        .mesh
+        .indices
+        .iter()
+        .map(|t| t.map(|i| p[i as usize]))
+        .collect()
+}
+
+/// What frame `scene` starts from given the carry: the previous frame's
+/// cache when its appearance (everything but the vertex positions) is this
+/// frame's — the radiance cache then refreshed for the motion, the
+/// irradiance cache only while nothing moved — else a fresh cache; and the
+/// radiance cache's temporal step (it keeps its records' cells from the
+/// first frame on).
+fn from_carry(
+    carry: &mut Carry,
+    scene: &scene::Scene,
+    camera: &scene::camera::PerspectiveCamera,
+    settings: &crate::settings::RenderSettings,
+) -> (
+    Option<cache_file::CacheInput>,
+    Option<crate::integrators::radiance_cache::TemporalStep>,
+) {
+    use crate::integrators::radiance_cache::TemporalStep;
+    let radiance = settings.integrator == crate::settings::IntegratorKind::RadianceCache;
+    let fresh = TemporalStep {
+        motion: None,
+        refresh: carry.refresh,
+        same_view: false,
+    };
+    let Some(state) = carry.state.take() else {
+        return (None, radiance.then_some(fresh));
+    };
+    if state.appearance != crate::scene::fingerprint::appearance_hash(scene)
+        || state.triangles.len() != scene.mesh.indices.len()
+    {
+        return (None, radiance.then_some(fresh));
+    }
+    let now = triangles(scene);
+    let motion = crate::cache::temporal::Motion::between(&state.triangles, &now);
+    match state.input {
+        cache_file::CacheInput::Radiance(input) if radiance => {
+            let step = TemporalStep {
+                motion,
+                refresh: carry.refresh,
+                same_view: state.view == cache_file::view_of(camera, settings),
+            };
+            (Some(cache_file::CacheInput::Radiance(input)), Some(step))
+        }
+        input @ cache_file::CacheInput::Irradiance(..) if motion.is_none() && !radiance => {
+            (Some(input), None)
+        }
+        _ => (None, radiance.then_some(fresh)),
+    }
+}
+
+/// Keep this frame's cache (taken out of its report) for the next frame.
+fn into_carry(
+    carry: &mut Carry,
+    report: CacheReport,
+    scene: &scene::Scene,
+    camera: &scene::camera::PerspectiveCamera,
+    settings: &crate::settings::RenderSettings,
+) {
+    use crate::integrators::radiance_cache::RadianceInput;
+    let input = match report {
+        CacheReport::Irradiance(r) => cache_file::CacheInput::Irradiance(r.cache, r.fill_rays),
+        CacheReport::Radiance(r) => {
+            let r = *r;
+            cache_file::CacheInput::Radiance(RadianceInput {
+                vertex_samples: Some(r.materials.iter().map(|(_, m)| m.vertex_samples).collect()),
+                cache: r.cache,
+                materials: r.shading,
+                bake_seconds: 0.0,
+                fill_rays: r.fill_rays,
+            })
+        }
+    };
+    carry.state = Some(Carried {
+        appearance: crate::scene::fingerprint::appearance_hash(scene),
+        triangles: triangles(scene),
+        view: cache_file::view_of(camera, settings),
+        input,
+    });
+}
+
 /// One still: the render, its outputs and its stats (also returned);
-/// `require_animation`: refuse a scene without animations before rendering.
-pub fn render_one(args: &RenderArgs, require_animation: bool) -> Result<serde_json::Value, Error> {
+/// `require_animation`: refuse a scene without animations before rendering;
+/// `carry`: a frame of a temporal sequence (the cache comes from and goes
+/// to it).
+pub fn render_one(
+    args: &RenderArgs,
+    require_animation: bool,
+    mut carry: Option<&mut Carry>,
+) -> Result<serde_json::Value, Error> {
     check_output(&args.output, "exr")?;
     if let Some(p) = &args.png {
         check_output(p, "png")?;
@@ -43,7 +162,7 @@ pub fn render_one(args: &RenderArgs, require_animation: bool) -> Result<serde_js
     if let Some(p) = &args.cache_out {
         check_output(p, "rcache")?;
     }
-    let cached = args.cache_in.is_some() || args.cache_out.is_some();
+    let cached = args.cache_in.is_some() || args.cache_out.is_some() || carry.is_some();
     if cached && cache_file::kind_of(args.options.integrator).is_none() {
         return Err(Error::Usage(
             "--cache-in / --cache-out need a cache integrator (--integrator radiance-cache or irradiance-cache)".into(),
@@ -98,13 +217,6 @@ pub fn render_one(args: &RenderArgs, require_animation: bool) -> Result<serde_js
     }
 
     let loaded = match &args.cache_in {
-        Some(path) if args.carry_cache && !path.exists() => None,
-        // A sequence's carried cache: a scene that moved since starts afresh.
-        Some(path) if args.carry_cache => match cache_file::load(path, scene, camera, settings) {
-            Ok(l) => Some(l),
-            Err(crate::cache::file::CacheFileError::Invalid { .. }) => None,
-            Err(e) => return Err(e.into()),
-        },
         Some(path) => Some(cache_file::load(path, scene, camera, settings)?),
         None => None,
     };
@@ -114,13 +226,27 @@ pub fn render_one(args: &RenderArgs, require_animation: bool) -> Result<serde_js
     let passes_done = loaded.as_ref().map_or(0, |l| l.passes_done);
     let plan = cache_file::plan(settings, passes_done, cache_file::FillScope::Complete)
         .map_err(Error::Usage)?;
-    let (previous, input) = match loaded {
+    let (previous, mut input) = match loaded {
         Some(l) => (Some(l.meta), Some(l.input)),
         None => (None, None),
     };
+    let mut temporal = None;
+    let mut carried = false;
+    if let Some(c) = carry.as_deref_mut() {
+        (input, temporal) = from_carry(c, scene, camera, settings);
+        carried = input.is_some();
+    }
     let (out, mut cache_report) = if cached {
-        let (out, report) =
-            cache_file::run_cached(scene, camera, settings, !args.quiet, input, &plan, true);
+        let (out, report) = cache_file::run_cached(
+            scene,
+            camera,
+            settings,
+            !args.quiet,
+            input,
+            &plan,
+            true,
+            temporal,
+        );
         (
             out.ok_or_else(|| Error::Usage("the final pass did not run".into()))?,
             Some(report),
@@ -207,6 +333,12 @@ pub fn render_one(args: &RenderArgs, require_animation: bool) -> Result<serde_js
                 json!(start.elapsed().as_secs_f64()),
             );
         }
+    }
+    if let (Some(map), Some(_)) = (stats.as_object_mut(), &carry) {
+        map.insert("temporal_carried".into(), json!(carried));
+    }
+    if let (Some(c), Some(report)) = (carry, cache_report) {
+        into_carry(c, report, scene, camera, settings);
     }
     if let Some(p) = &args.stats_json {
         write_json(p, &stats)?;

@@ -6,22 +6,21 @@
 //! holds every frame's stats and the totals.
 //!
 //! Each frame loads the scene at its time t. With a cache integrator and
-//! `--temporal on` (the default) the cache is carried from frame to frame
-//! through a cache file in a hidden folder beside the outputs: while the
-//! scene's fingerprint (geometry, materials, lights — not the camera) is
-//! unchanged, frame k starts from frame k − 1's records and its overture only
-//! adds records where its view lacks coverage (`docs/cache-files.md`, "Reading
-//! a file"); a frame whose scene moved starts a fresh cache. Frame k thus
-//! depends on the frames before it back to the last scene change, and on
-//! nothing else. The age-based refresh of records under moving objects
-//! (Tawara et al. 2004) is not built yet: with moving objects every frame
-//! starts afresh.
+//! `--temporal on` (the default) the cache is carried in memory from frame to
+//! frame ([`super::render::Carry`]): while the scene's appearance (topology,
+//! materials, textures, lights: everything but the vertex positions) is
+//! unchanged, the radiance cache's records are refreshed for the motion since
+//! the previous frame and the overture adds records only where coverage is
+//! missing (`cache/temporal.rs`, which says what frame k depends on); the
+//! irradiance cache carries its records while nothing moves and starts
+//! afresh when geometry moved. A changed appearance starts a fresh cache.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde_json::json;
 
+use super::render::Carry;
 use super::write_json;
 use crate::cli::RenderArgs;
 use crate::error::Error;
@@ -92,20 +91,10 @@ fn output_for(path: &Path, frame: u32, single: bool, flag: &str) -> Result<PathB
 }
 
 /// The arguments of frame `frame`'s render.
-fn frame_args(
-    args: &RenderArgs,
-    frame: u32,
-    single: bool,
-    carried: Option<&Path>,
-) -> Result<RenderArgs, Error> {
+fn frame_args(args: &RenderArgs, frame: u32, single: bool) -> Result<RenderArgs, Error> {
     let mut a = args.clone();
     a.frames = None;
     a.stats_json = None;
-    if let Some(c) = carried {
-        a.cache_in = Some(c.to_path_buf());
-        a.cache_out = Some(c.to_path_buf());
-        a.carry_cache = true;
-    }
     a.options.time = (f64::from(frame) / args.fps) as f32;
     a.output = output_for(&args.output, frame, single, "-o")?;
     if let Some(p) = &args.png {
@@ -127,32 +116,13 @@ pub fn run(args: &RenderArgs, spec: &str) -> Result<(), Error> {
         super::check_output(p, "json")?;
     }
     let single = first == last;
-    // The carried cache: a hidden folder beside the outputs, removed at the end.
-    let cached = crate::integrators::cache_file::kind_of(args.options.integrator).is_some();
-    let carry_dir = (args.temporal && cached && !single).then(|| {
-        let parent = match args.output.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        parent.join(format!(".radcache-temporal-{}", std::process::id()))
-    });
-    let carried = carry_dir.as_ref().map(|d| d.join("cache.rcache"));
     // Every frame's names before any work (a bad name fails now, not at frame 100).
     let frames: Vec<(u32, RenderArgs)> = (first..=last)
-        .map(|f| frame_args(args, f, single, carried.as_deref()).map(|a| (f, a)))
+        .map(|f| frame_args(args, f, single).map(|a| (f, a)))
         .collect::<Result<_, _>>()?;
-    if let Some(d) = &carry_dir {
-        std::fs::create_dir_all(d).map_err(|e| Error::File {
-            path: d.clone(),
-            message: format!("cannot create the temporal cache folder: {e}"),
-        })?;
-    }
-    let result = render_frames(args, &frames, (first, last));
-    if let Some(d) = &carry_dir {
-        // Best effort: the folder holds only the carried cache.
-        let _ = std::fs::remove_dir_all(d);
-    }
-    result
+    let cached = crate::integrators::cache_file::kind_of(args.options.integrator).is_some();
+    let carry = (args.temporal && cached && !single).then(|| Carry::new(args.refresh));
+    render_frames(args, &frames, (first, last), carry)
 }
 
 /// Render the prepared frames in order; the stats JSON and the summary.
@@ -160,21 +130,18 @@ fn render_frames(
     args: &RenderArgs,
     frames: &[(u32, RenderArgs)],
     (first, last): (u32, u32),
+    mut carry: Option<Carry>,
 ) -> Result<(), Error> {
     let total = Instant::now();
     let mut per_frame = Vec::with_capacity(frames.len());
     let (mut samples, mut rays) = (0u64, 0u64);
     for (i, (frame, a)) in frames.iter().enumerate() {
-        let mut stats = super::render::render_one(a, i == 0)?;
+        let mut stats = super::render::render_one(a, i == 0, carry.as_mut())?;
         samples += stats["samples"].as_u64().unwrap_or(0);
         rays += stats["rays"].as_u64().unwrap_or(0) + stats["shadow_rays"].as_u64().unwrap_or(0);
         if let Some(map) = stats.as_object_mut() {
             map.remove("seconds_cache_write");
             map.insert("frame".into(), json!(frame));
-            map.insert(
-                "temporal_reuse".into(),
-                json!(map.contains_key("cache_in_records")),
-            );
             map.insert("time".into(), json!(a.options.time));
             map.insert("output".into(), json!(a.output.display().to_string()));
         }

@@ -19,8 +19,8 @@
 use std::path::Path;
 use std::time::Instant;
 
-use super::irradiance_cache::{run_irradiance_cache, IrradianceCacheReport};
-use super::radiance_cache::{input_materials, run_radiance_cache, RadianceInput};
+use super::irradiance_cache::run_irradiance_cache;
+use super::radiance_cache::{input_materials, run_radiance_cache, RadianceInput, TemporalStep};
 use super::CacheReport;
 use crate::cache::file::{
     made_with, settings_key, CacheFile, CacheFileError, CacheKind, CacheMeta, MaterialChoice, Part,
@@ -190,8 +190,11 @@ pub fn load(
 }
 
 /// Run the settings' cache integrator, from `input` if given, over the
-/// overture passes `plan`, with or without the final pass.
+/// overture passes `plan`, with or without the final pass, as a frame of a
+/// temporal sequence with `temporal` (the radiance cache's refresh,
+/// `cache/temporal.rs`; the irradiance cache carries its records as they are).
 /// `settings.integrator` must be a cache's.
+#[allow(clippy::too_many_arguments)]
 pub fn run_cached(
     scene: &Scene,
     camera: &PerspectiveCamera,
@@ -200,6 +203,7 @@ pub fn run_cached(
     input: Option<CacheInput>,
     plan: &PassPlan,
     final_pass: bool,
+    temporal: Option<TemporalStep>,
 ) -> (Option<RenderOutput>, CacheReport) {
     match settings.integrator {
         IntegratorKind::IrradianceCache => {
@@ -216,7 +220,7 @@ pub fn run_cached(
                 plan,
                 final_pass,
             );
-            (out, CacheReport::Irradiance(r))
+            (out, CacheReport::Irradiance(Box::new(r)))
         }
         _ => {
             let input = match input {
@@ -231,8 +235,9 @@ pub fn run_cached(
                 input,
                 plan,
                 final_pass,
+                temporal,
             );
-            (out, CacheReport::Radiance(r))
+            (out, CacheReport::Radiance(Box::new(r)))
         }
     }
 }
@@ -288,10 +293,10 @@ pub fn file_of(
         ),
     };
     let (kind, materials, payload) = match report {
-        CacheReport::Irradiance(IrradianceCacheReport { cache, .. }) => (
+        CacheReport::Irradiance(r) => (
             CacheKind::Irradiance,
             Vec::new(),
-            Payload::Irradiance(std::mem::take(cache)),
+            Payload::Irradiance(std::mem::take(&mut r.cache)),
         ),
         CacheReport::Radiance(r) => (
             CacheKind::Radiance,

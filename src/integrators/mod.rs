@@ -62,12 +62,12 @@ pub fn render_with_report(
         IntegratorKind::IrradianceCache => {
             let (out, report) =
                 irradiance_cache::render_irradiance_cache(scene, camera, settings, show_progress);
-            (out, Some(CacheReport::Irradiance(report)))
+            (out, Some(CacheReport::Irradiance(Box::new(report))))
         }
         IntegratorKind::RadianceCache => {
             let (out, report) =
                 radiance_cache::render_radiance_cache(scene, camera, settings, show_progress);
-            (out, Some(CacheReport::Radiance(report)))
+            (out, Some(CacheReport::Radiance(Box::new(report))))
         }
     }
 }
@@ -75,8 +75,8 @@ pub fn render_with_report(
 /// What a caching integrator reports.
 #[derive(Debug)]
 pub enum CacheReport {
-    Irradiance(irradiance_cache::IrradianceCacheReport),
-    Radiance(radiance_cache::RadianceCacheReport),
+    Irradiance(Box<irradiance_cache::IrradianceCacheReport>),
+    Radiance(Box<radiance_cache::RadianceCacheReport>),
 }
 
 impl CacheReport {
@@ -119,7 +119,7 @@ impl CacheReport {
     /// The irradiance cache's report, if that is what this is.
     pub fn into_irradiance(self) -> Option<irradiance_cache::IrradianceCacheReport> {
         match self {
-            CacheReport::Irradiance(r) => Some(r),
+            CacheReport::Irradiance(r) => Some(*r),
             CacheReport::Radiance(_) => None,
         }
     }
@@ -127,7 +127,7 @@ impl CacheReport {
     /// The radiance cache's report, if that is what this is.
     pub fn into_radiance(self) -> Option<radiance_cache::RadianceCacheReport> {
         match self {
-            CacheReport::Radiance(r) => Some(r),
+            CacheReport::Radiance(r) => Some(*r),
             CacheReport::Irradiance(_) => None,
         }
     }

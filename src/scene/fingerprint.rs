@@ -65,10 +65,24 @@ impl Hasher {
 /// Fingerprint of everything in `scene` that decides the radiance at a point
 /// (module doc); the camera is left out.
 pub fn scene_hash(scene: &Scene) -> String {
-    let mut h = Hasher::new("radcache scene v1");
+    hash(scene, "radcache scene v1", true)
+}
+
+/// [`scene_hash`] without the vertex positions and normals: equal for two
+/// frames of an animation whose geometry moved but whose topology,
+/// materials, textures and lights did not (a temporal cache then refreshes
+/// rather than starts afresh, `cache/temporal.rs`).
+pub fn appearance_hash(scene: &Scene) -> String {
+    hash(scene, "radcache appearance v1", false)
+}
+
+fn hash(scene: &Scene, domain: &str, geometry: bool) -> String {
+    let mut h = Hasher::new(domain);
     let m = &scene.mesh;
-    h.words(m.positions.iter().map(|p| p.to_array().map(f32::to_bits)));
-    h.words(m.normals.iter().map(|n| n.to_array().map(f32::to_bits)));
+    if geometry {
+        h.words(m.positions.iter().map(|p| p.to_array().map(f32::to_bits)));
+        h.words(m.normals.iter().map(|n| n.to_array().map(f32::to_bits)));
+    }
     h.words(m.uvs.iter().map(|uv| uv.to_array().map(f32::to_bits)));
     h.words(m.indices.iter().copied());
     h.words(m.material.iter().map(|&i| [i]));

@@ -58,10 +58,11 @@ use rayon::prelude::*;
 use crate::brdf::AnyBrdf;
 use crate::cache::overture::PassPlan;
 use crate::cache::radiance::{
-    extend_radiance, fill_radiance, irradiance, shade_base_clamped, shade_clamped, FillContext,
-    MaterialShading, RadianceCache, ShadingMode,
+    extend_radiance, fill_radiance, irradiance, refresh_radiance, shade_base_clamped,
+    shade_clamped, FillContext, MaterialShading, RadianceCache, ShadingMode,
 };
 use crate::cache::radiance_gather::BoundaryTables;
+use crate::cache::temporal::Motion;
 use crate::cache::{LookupCounters, Metric};
 use crate::color::Rgb;
 use crate::geometry::Ray;
@@ -307,6 +308,16 @@ pub struct RadianceInput {
     pub fill_rays: u64,
 }
 
+/// A frame of a temporal sequence (`temporal.rs`): the motion since the
+/// previous frame (with a carried cache), the refresh share, and whether the
+/// camera view is the previous frame's.
+#[derive(Default)]
+pub struct TemporalStep {
+    pub motion: Option<Motion>,
+    pub refresh: f32,
+    pub same_view: bool,
+}
+
 /// The materials' shading a cache file's `choices` record, re-baked for
 /// `scene` and checked: the same mode and band count as this build's bake,
 /// or a table the band pilot admitted, and the same table fingerprint; and
@@ -370,8 +381,16 @@ pub fn render_radiance_cache(
     show_progress: bool,
 ) -> (RenderOutput, RadianceCacheReport) {
     let plan = PassPlan::all(settings);
-    let (out, report) =
-        run_radiance_cache(scene, camera, settings, show_progress, None, &plan, true);
+    let (out, report) = run_radiance_cache(
+        scene,
+        camera,
+        settings,
+        show_progress,
+        None,
+        &plan,
+        true,
+        None,
+    );
     (
         out.unwrap_or_else(|| unreachable!("the final pass ran")),
         report,
@@ -385,6 +404,11 @@ pub fn render_radiance_cache(
 /// as the report's cache), the vertex-sample pilot when the plan completes
 /// the overture and k is not chosen yet, and the final pass when
 /// `final_pass` (the caller makes sure the overture is then complete).
+/// With `temporal` the cache keeps every record's cells, and a carried
+/// `input` is first refreshed ([`refresh_radiance`]); the overture is then
+/// skipped when the view is the previous frame's and no record was dropped
+/// or shrank (the coverage is the previous frame's).
+#[allow(clippy::too_many_arguments)]
 pub fn run_radiance_cache(
     scene: &Scene,
     camera: &PerspectiveCamera,
@@ -393,6 +417,7 @@ pub fn run_radiance_cache(
     input: Option<RadianceInput>,
     plan: &PassPlan,
     final_pass: bool,
+    temporal: Option<TemporalStep>,
 ) -> (Option<RenderOutput>, RadianceCacheReport) {
     let params = PathParams {
         max_depth: settings.max_depth,
@@ -453,10 +478,20 @@ pub fn run_radiance_cache(
         materials: &materials,
         tables: &tables,
         probes: rc.probes,
+        keep_strata: temporal.is_some(),
     };
     let estimator = super::gather_estimator(scene, params);
+    // A carried cache's temporal update (`cache/temporal.rs`).
+    let mut initial = initial;
+    let mut temporal_report = None;
+    let mut skip_overture = false;
+    if let (Some(step), Some(cache)) = (&temporal, initial.as_mut()) {
+        let r = refresh_radiance(&ctx, &estimator, cache, step.motion.as_ref(), step.refresh);
+        skip_overture = step.same_view && r.records_dropped == 0 && r.radius_shrunk == 0;
+        temporal_report = Some(r);
+    }
     let (cache, fill) = match initial {
-        Some(cache) if plan.passes.is_empty() => (cache, Default::default()),
+        Some(cache) if plan.passes.is_empty() || skip_overture => (cache, Default::default()),
         Some(cache) => extend_radiance(&ctx, &estimator, cache, plan),
         None if *plan == PassPlan::all(settings) => fill_radiance(&ctx, &estimator),
         None => {
@@ -473,8 +508,11 @@ pub fn run_radiance_cache(
     let overture_complete =
         plan.share.is_none() && plan.passes.end >= settings.cache.overture_spacings.len();
     let spent = |c: &Counters| c.rays + c.shadow_rays;
-    let fill_rays = prior_rays + spent(&fill.counters) + spent(&pilot_counters);
-    let overture_seconds = start.elapsed().as_secs_f64();
+    let refresh_rays = temporal_report.as_ref().map_or(0, |r| spent(&r.counters));
+    let fill_rays = prior_rays + spent(&fill.counters) + spent(&pilot_counters) + refresh_rays;
+    // The temporal update is reported on its own (`temporal.seconds`).
+    let temporal_seconds = temporal_report.as_ref().map_or(0.0, |r| r.seconds);
+    let overture_seconds = start.elapsed().as_secs_f64() - temporal_seconds;
 
     // Vertex samples: k per material, fixed, from the file, or from the vertex-sample pilot.
     let c = &settings.cache;
@@ -527,13 +565,20 @@ pub fn run_radiance_cache(
     let mut out = final_pass.then(|| render(scene, camera, settings, &integrator, show_progress));
     let final_seconds = out.as_ref().map_or(0.0, |o| o.seconds);
     if let Some(out) = &mut out {
-        out.seconds += bake_seconds + pilot_seconds + overture_seconds + vertex_sample_seconds;
+        out.seconds += bake_seconds
+            + pilot_seconds
+            + temporal_seconds
+            + overture_seconds
+            + vertex_sample_seconds;
         let mut overture = fill.counters;
         overture.samples = 0;
         overture.camera_rays = 0;
         out.counters.merge(&overture);
         out.counters.merge(&pilot_counters);
         out.counters.merge(&vertex_sample_counters);
+        if let Some(t) = &temporal_report {
+            out.counters.merge(&t.counters);
+        }
     }
     let report = RadianceCacheReport {
         materials: scene
@@ -572,6 +617,8 @@ pub fn run_radiance_cache(
         cache,
         fill_rays,
         overture_complete,
+        temporal: temporal_report.map(Box::new),
+        shading: materials,
     };
     (out, report)
 }

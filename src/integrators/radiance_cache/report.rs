@@ -4,7 +4,9 @@
 use super::band_pilot::PilotEstimate;
 use super::vertex_sample_pilot::{VertexSampleEstimate, VertexSamplePrediction};
 use crate::cache::overture::FinalPassStats;
-use crate::cache::radiance::{RadianceCache, RadianceFillReport, ShadingMode};
+use crate::cache::radiance::{
+    MaterialShading, RadianceCache, RadianceFillReport, ShadingMode, TemporalReport,
+};
 
 /// What the radiance cache did during a render (stats JSON, debug view).
 #[derive(Debug)]
@@ -29,6 +31,10 @@ pub struct RadianceCacheReport {
     pub fill_rays: u64,
     /// Whether every overture pass of this view is merged.
     pub overture_complete: bool,
+    /// The temporal update of a carried cache (`cache/temporal.rs`).
+    pub temporal: Option<Box<TemporalReport>>,
+    /// Each material's shading (what a carried cache is rendered with next).
+    pub shading: Vec<MaterialShading>,
 }
 
 /// Per-material summary for the stats.
@@ -101,6 +107,25 @@ impl RadianceCacheReport {
         });
         if let serde_json::Value::Object(own) = own {
             map.extend(own);
+        }
+        if let Some(t) = &self.temporal {
+            let cells = t.cells.max(1) as f64;
+            map.insert(
+                "temporal".into(),
+                serde_json::json!({
+                    "records_carried": t.records_carried,
+                    "records_dropped": t.records_dropped,
+                    "records_refreshed": t.records_refreshed,
+                    "records_radius_shrunk": t.radius_shrunk,
+                    "moved_triangles": t.moved_triangles,
+                    "cells": t.cells,
+                    "cells_moving": t.cells_moving,
+                    "cells_oldest": t.cells_oldest,
+                    "refreshed_share": (t.cells_moving + t.cells_oldest) as f64 / cells,
+                    "rays": t.counters.rays + t.counters.shadow_rays,
+                    "seconds": t.seconds,
+                }),
+            );
         }
         serde_json::Value::Object(map)
     }
