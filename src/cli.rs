@@ -100,6 +100,17 @@ pub struct ValidateArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Validate an animation: frames FIRST..LAST at t = frame / fps, each run against
+    /// a per-frame reference (path-traced, or --reference with a run of # for the frame
+    /// number), with flicker; the caches both temporal and fresh per frame.
+    #[arg(long, value_name = "FIRST..LAST", conflicts_with_all = ["png", "seeds"])]
+    pub frames: Option<String>,
+    /// Frames per second of --frames.
+    #[arg(long, value_name = "F", default_value_t = 24.0, requires = "frames")]
+    pub fps: f64,
+    /// The temporal runs' refresh share (as `render --refresh`).
+    #[arg(long, value_name = "SHARE", default_value_t = 0.1, value_parser = parse_share, requires = "frames")]
+    pub refresh: f32,
 }
 
 // ---------------------------------------------------------------- BRDF library

@@ -34,6 +34,7 @@ pub mod prepare;
 mod render;
 mod sequence;
 mod validate;
+mod validate_frames;
 
 /// Run a parsed command line.
 pub fn run(cli: Cli) -> Result<(), Error> {

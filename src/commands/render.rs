@@ -68,7 +68,7 @@ fn triangles(scene: &scene::Scene) -> Vec<[glam::Vec3; 3]> {
 /// irradiance cache only while nothing moved — else a fresh cache; and the
 /// radiance cache's temporal step (it keeps its records' cells from the
 /// first frame on).
-fn from_carry(
+pub fn from_carry(
     carry: &mut Carry,
     scene: &scene::Scene,
     camera: &scene::camera::PerspectiveCamera,
@@ -111,7 +111,7 @@ fn from_carry(
 }
 
 /// Keep this frame's cache (taken out of its report) for the next frame.
-fn into_carry(
+pub fn into_carry(
     carry: &mut Carry,
     report: CacheReport,
     scene: &scene::Scene,

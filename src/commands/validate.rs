@@ -1,6 +1,8 @@
 //! `radcache validate`: the options checked, the scene prepared and the
 //! reference read, then [`crate::validate::validate`] drives the renders; the
 //! result is printed as a table or JSON and drawn side by side (`--png`).
+//! With `--frames` an animation is validated frame by frame
+//! (`validate_frames.rs`).
 
 use super::check_output;
 use super::prepare::{prepare, Prepared};
@@ -28,6 +30,9 @@ pub fn run(args: &ValidateArgs) -> Result<(), Error> {
     }
     if args.caches.contains(&IntegratorKind::Path) {
         return Err(Error::Usage("--caches takes cache integrators only".into()));
+    }
+    if let Some(spec) = &args.frames {
+        return super::validate_frames::run(args, spec);
     }
     let prepared = prepare(&args.scene, &args.options)?;
     let Prepared {
