@@ -323,10 +323,9 @@ pub struct RenderArgs {
     /// Frames per second of --frames.
     #[arg(long, value_name = "F", default_value_t = 24.0, requires = "frames")]
     pub fps: f64,
-    /// Cache integrators with --frames: carry the cache from frame to frame. The
-    /// radiance cache keeps each record's gather, drops records that moving geometry
-    /// reaches and re-traces what it saw, plus the oldest --refresh share of cells;
-    /// the irradiance cache carries its records while nothing moves.
+    /// Cache integrators with --frames: carry the cache from frame to frame. Each
+    /// record keeps its gather; records that moving geometry reaches are dropped,
+    /// cells whose rays meet it re-traced, then the oldest --refresh share of cells.
     #[arg(long, value_name = "on|off", default_value = "on", value_parser = parse_on_off,
           action = clap::ArgAction::Set)]
     pub temporal: bool,

@@ -74,7 +74,7 @@ fn rel_mse(i: &Image, r: &Image) -> f64 {
 
 const CACHE: [&str; 8] = [
     "--integrator",
-    "radiance-cache",
+    RADIANCE,
     "--width",
     "32",
     "--spp",
@@ -83,16 +83,30 @@ const CACHE: [&str; 8] = [
     "8",
 ];
 
+const RADIANCE: &str = "radiance-cache";
+
+/// `CACHE` with the integrator `kind`.
+fn cache(kind: &str) -> Vec<&str> {
+    let mut a = CACHE.to_vec();
+    a[1] = kind;
+    a
+}
+
 #[test]
 fn nothing_moving_costs_only_the_final_pass() {
     let dir = work("static");
     // Frames 60..62 at 24 fps lie past both animations' last key (2 s): the
     // scene and the camera hold still.
     let s = scene("cbox_animated.gltf");
-    for refresh in ["0", "0.5"] {
-        let name = format!("r{}", refresh.replace('.', "_"));
+    for (kind, refresh) in [
+        (RADIANCE, "0"),
+        (RADIANCE, "0.5"),
+        ("irradiance-cache", "0"),
+        ("irradiance-cache", "0.5"),
+    ] {
+        let name = format!("{kind}_r{}", refresh.replace('.', "_"));
         let mut args = vec!["--frames", "60..62", "--refresh", refresh];
-        args.extend(CACHE);
+        args.extend(cache(kind));
         let stats = render(&dir, &s, &name, &args);
         let f = &stats["frames"];
         let records = f[0]["records"].as_u64().expect("records");
@@ -125,33 +139,39 @@ fn full_refresh_matches_a_fresh_cache() {
     // Object only, 2 fps: frame 2 is t = 1 s, the sphere halfway along its
     // 0.43 m path (0.11 m per frame).
     let s = scene("cbox_object.gltf");
-    let mut args = vec!["--frames", "0..2", "--fps", "2", "--refresh", "1"];
-    args.extend(CACHE);
-    let temporal = render(&dir, &s, "temporal", &args);
-    for k in 1..3 {
-        let t = &temporal["frames"][k]["temporal"];
-        assert_eq!(t["refreshed_share"], 1.0, "{t}");
-        assert!(t["moved_triangles"].as_u64() > Some(0), "{t}");
-    }
-    let mut args = vec!["--frames", "0..2", "--fps", "2", "--temporal", "off"];
-    args.extend(CACHE);
-    render(&dir, &s, "fresh", &args);
     let reference = dir.join("reference.exr").display().to_string();
     let o = radcache(&[
         "render", &s, "--time", "1", "--width", "32", "--spp", "2048", "-q", "-o", &reference,
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let r = read_exr(Path::new(&reference)).expect("reference");
+    for kind in [RADIANCE, "irradiance-cache"] {
+        full_refresh(&dir, &s, kind, &r);
+    }
+}
+
+fn full_refresh(dir: &Path, s: &str, kind: &str, r: &Image) {
+    let mut args = vec!["--frames", "0..2", "--fps", "2", "--refresh", "1"];
+    args.extend(cache(kind));
+    let temporal = render(dir, s, &format!("{kind}_temporal"), &args);
+    for k in 1..3 {
+        let t = &temporal["frames"][k]["temporal"];
+        assert_eq!(t["refreshed_share"], 1.0, "{t}");
+        assert!(t["moved_triangles"].as_u64() > Some(0), "{t}");
+    }
+    let mut args = vec!["--frames", "0..2", "--fps", "2", "--temporal", "off"];
+    args.extend(cache(kind));
+    render(dir, s, &format!("{kind}_fresh"), &args);
     let (e_t, e_f) = (
-        rel_mse(&frame(&dir, "temporal", 2), &r),
-        rel_mse(&frame(&dir, "fresh", 2), &r),
+        rel_mse(&frame(dir, &format!("{kind}_temporal"), 2), r),
+        rel_mse(&frame(dir, &format!("{kind}_fresh"), 2), r),
     );
     // The bound (per-frame relMSE ≤ 1.2× the fresh cache's). The
     // reference's own noise adds the same term to both errors, which only
     // loosens the bound for the noisier of the two.
     assert!(
         e_t <= 1.2 * e_f,
-        "temporal relMSE {e_t:.3e} vs fresh {e_f:.3e}"
+        "{kind}: temporal relMSE {e_t:.3e} vs fresh {e_f:.3e}"
     );
 }
 

@@ -44,12 +44,15 @@ use std::f32::consts::PI;
 
 use glam::{Vec2, Vec3};
 
-use super::hemisphere::{gather_strata, GatherRay, HemisphereQuery, Strata};
+use super::hemisphere::{gather_strata, summarize, GatherRay, HemisphereQuery, Strata};
 use super::overture::{
     neighbour_clamp_spheres, pixel_footprint, run_passes, slot_probe, FillReport, OvertureRecords,
     PassPlan, PassTile,
 };
 use super::radius::RadiusRule;
+use super::temporal::{
+    budget, refresh_cells, CellRefresh, Motion, StoredStrata, StrataSite, TemporalReport,
+};
 use super::{Metric, SphereIndex, MIN_WEIGHT};
 use crate::color::Rgb;
 use crate::geometry::shading_frame;
@@ -108,6 +111,10 @@ impl IrradianceRecord {
 #[derive(Debug, Default)]
 pub struct IrradianceCache {
     pub records: Vec<IrradianceRecord>,
+    /// Each record's gather cells when the cache keeps them (a temporal
+    /// cache, [`super::temporal`]: `cells` ≠ 0 asks new records to keep
+    /// theirs).
+    pub strata: StoredStrata,
     pub index: SphereIndex,
     /// Smallest quality the index was built for (spheres of radius R/κ_min).
     pub min_quality: f32,
@@ -151,7 +158,9 @@ impl IrradianceCache {
 
     /// Bytes held by records and index.
     pub fn memory_bytes(&self) -> usize {
-        self.records.len() * std::mem::size_of::<IrradianceRecord>() + self.index.memory_bytes()
+        self.records.len() * std::mem::size_of::<IrradianceRecord>()
+            + self.index.memory_bytes()
+            + self.strata.memory_bytes()
     }
 }
 
@@ -179,7 +188,8 @@ where
     E: Fn(&GatherRay, &mut Sampler, &mut Counters) -> (Rgb, f32),
 {
     let summary = gather_strata(q, strata, estimate, counters);
-    let (irradiance, grad_t, grad_r) = irradiance_gradients(q, strata);
+    let (irradiance, grad_t, grad_r) =
+        irradiance_gradients(q, (strata.radiance(), strata.distance()));
     IrradianceGather {
         irradiance,
         grad_t,
@@ -191,9 +201,11 @@ where
 
 /// E, ∇_t E and ∇_r E (world vectors per channel) of the gathered strata
 /// (module doc).
-pub fn irradiance_gradients(q: &HemisphereQuery, strata: &Strata) -> (Rgb, [Vec3; 3], [Vec3; 3]) {
+pub fn irradiance_gradients(
+    q: &HemisphereQuery,
+    (radiance, distance): (&[Rgb], &[f32]),
+) -> (Rgb, [Vec3; 3], [Vec3; 3]) {
     let (m, n) = q.strata;
-    let (radiance, distance) = (strata.radiance(), strata.distance());
     let at = |j: usize, k: usize| j * n + k;
     let theta_edge = |j: usize| ((j as f32 / m as f32).sqrt()).asin();
     let phi_edge = |k: usize| 2.0 * PI * k as f32 / n as f32;
@@ -259,13 +271,14 @@ pub fn irradiance_gradients(q: &HemisphereQuery, strata: &Strata) -> (Rgb, [Vec3
 }
 
 impl OvertureRecords for IrradianceCache {
-    type Tile = Vec<IrradianceRecord>;
+    type Tile = IrradianceTile;
     fn record_count(&self) -> usize {
         self.records.len()
     }
-    fn append(&mut self, tile: Vec<IrradianceRecord>) -> usize {
-        let n = tile.len();
-        self.records.extend(tile);
+    fn append(&mut self, tile: IrradianceTile) -> usize {
+        let n = tile.records.len();
+        self.records.extend(tile.records);
+        self.strata.append(tile.strata);
         n
     }
     fn neighbour_clamp(&mut self, first_new: usize) -> u64 {
@@ -274,6 +287,13 @@ impl OvertureRecords for IrradianceCache {
     fn rebuild_index(&mut self, min_quality: f32) {
         IrradianceCache::rebuild_index(self, min_quality);
     }
+}
+
+/// Records one overture tile makes, with their cells when kept.
+#[derive(Default)]
+pub struct IrradianceTile {
+    pub records: Vec<IrradianceRecord>,
+    strata: StoredStrata,
 }
 
 /// Fills the cache with the overture passes `settings.cache.overture_spacings`;
@@ -350,7 +370,7 @@ fn visit_pixel<E>(
     metric: &Metric,
     (pass, x, y): (usize, usize, usize),
     strata: &mut Strata,
-    out: &mut PassTile<Vec<IrradianceRecord>>,
+    out: &mut PassTile<IrradianceTile>,
 ) where
     E: Fn(&GatherRay, &mut Sampler, &mut Counters) -> (Rgb, f32),
 {
@@ -381,7 +401,7 @@ fn visit_pixel<E>(
     cache
         .index
         .for_each_overlapping(hit.p, 0.0, |i| visit(&cache.records[i as usize]));
-    out.new.iter().for_each(&mut visit);
+    out.new.records.iter().for_each(&mut visit);
     out.stats.lookups += 1;
     let pixel = (y * settings.width + x) as u32;
     if weight > MIN_WEIGHT {
@@ -411,9 +431,34 @@ fn visit_pixel<E>(
     };
     let g = gather_irradiance(&query, strata, estimate, &mut out.stats.counters);
     out.stats.gather_rays += u64::from(c.gather_theta * c.gather_phi);
-
-    // Validity radius (`radius.rs`): gradient limit on each channel's E.
     let footprint = pixel_footprint(camera, x, y, hit.p, ng);
+    let (record, limited) = record_of(c, &query, &g, footprint, (pass, x, y));
+    out.stats.gradient_limited += limited;
+    out.new.records.push(record);
+    if cache.strata.cells != 0 {
+        out.new.strata.cells = cache.strata.cells;
+        let site = StrataSite {
+            frame,
+            ng,
+            key: query.key,
+        };
+        out.new
+            .strata
+            .push(site, strata.radiance(), strata.distance());
+    }
+}
+
+/// The record of gather `g` at `q` (placed by pass `pass` at pixel (x, y)):
+/// the validity radius (`radius.rs`: the gradient limit on each channel's E,
+/// the gradient scaled where the rule says), and how many channels the limit
+/// bound.
+fn record_of(
+    c: &crate::settings::CacheSettings,
+    q: &HemisphereQuery,
+    g: &IrradianceGather,
+    footprint: f32,
+    (pass, x, y): (usize, usize, usize),
+) -> (IrradianceRecord, u64) {
     let limit = |radius: &mut f32| {
         let mut limited = 0;
         for ch in 0..3 {
@@ -426,14 +471,13 @@ fn visit_pixel<E>(
         limited
     };
     let r = RadiusRule::new(c).radius((g.min_distance, g.harmonic_distance), limit, 0, footprint);
-    out.stats.gradient_limited += r.gradient_limited;
     let grad_t = match r.gradient_scale {
         Some(scale) => g.grad_t.map(|v| v * scale),
         None => g.grad_t,
     };
-    out.new.push(IrradianceRecord {
-        p: hit.p,
-        n: frame.n,
+    let record = IrradianceRecord {
+        p: q.p,
+        n: q.frame.n,
         irradiance: g.irradiance,
         grad_t,
         grad_r: g.grad_r,
@@ -442,7 +486,105 @@ fn visit_pixel<E>(
         pixel_footprint: footprint,
         pixel: [x as u16, y as u16],
         pass: pass as u16,
-    });
+    };
+    (record, r.gradient_limited)
+}
+
+/// One frame's temporal update of `cache` (records carried from the previous
+/// frame with their cells), as [`super::temporal`] says and as
+/// [`super::radiance::refresh_radiance`] does for radiance records: drop the
+/// records moving geometry reaches, re-trace cells, re-compute E and its
+/// gradients where cells changed (the radius never grows).
+pub fn refresh_irradiance<E>(
+    settings: &RenderSettings,
+    estimate: &E,
+    cache: &mut IrradianceCache,
+    motion: Option<&Motion>,
+    refresh: f32,
+) -> TemporalReport
+where
+    E: Fn(&GatherRay, &mut Sampler, &mut Counters) -> (Rgb, f32) + Sync,
+{
+    use rayon::prelude::*;
+    let start = std::time::Instant::now();
+    let c = &settings.cache;
+    let cells = cache.strata.cells;
+    assert_eq!(
+        cache.strata.len(),
+        cache.records.len(),
+        "every carried record keeps its cells"
+    );
+    let (mut report, keep) =
+        TemporalReport::start(cache.records.iter().map(|r| (r.p, r.radius)), cells, motion);
+    let Some(keep) = keep else {
+        return report;
+    };
+    if report.records_dropped > 0 {
+        cache.strata.retain(&keep);
+        let mut k = keep.iter();
+        cache.records.retain(|_| *k.next().unwrap_or(&true));
+    }
+    let per_record = budget(refresh, cells);
+    let strata = &mut cache.strata;
+    let results: Vec<(CellRefresh, bool, Counters)> = cache
+        .records
+        .par_iter_mut()
+        .zip(strata.sites.par_iter())
+        .zip(strata.radiance.par_chunks_mut(cells))
+        .zip(strata.distance.par_chunks_mut(cells))
+        .zip(strata.age.par_chunks_mut(cells))
+        .map_init(Vec::new, |order, ((((record, site), l), d), a)| {
+            let mut counters = Counters::default();
+            let q = HemisphereQuery {
+                p: record.p,
+                frame: site.frame,
+                ng: site.ng,
+                depth: 1,
+                strata: (c.gather_theta as usize, c.gather_phi as usize),
+                seed: settings.seed,
+                key: site.key,
+            };
+            let done = refresh_cells(
+                &q,
+                (l, d, a),
+                motion,
+                per_record,
+                estimate,
+                &mut counters,
+                order,
+            );
+            let mut shrunk = false;
+            if done.changed {
+                let summary = summarize(&q, d);
+                let (irradiance, grad_t, grad_r) = irradiance_gradients(&q, (l, d));
+                let g = IrradianceGather {
+                    irradiance,
+                    grad_t,
+                    grad_r,
+                    min_distance: summary.min_distance,
+                    harmonic_distance: summary.harmonic_distance,
+                };
+                let placed = (
+                    record.pass as usize,
+                    record.pixel[0] as usize,
+                    record.pixel[1] as usize,
+                );
+                let (new, _) = record_of(c, &q, &g, record.pixel_footprint, placed);
+                shrunk = new.radius < record.radius;
+                *record = IrradianceRecord {
+                    radius: new.radius.min(record.radius),
+                    geometric_radius: new.geometric_radius.min(record.geometric_radius),
+                    ..new
+                };
+            }
+            (done, shrunk, counters)
+        })
+        .collect();
+    report.tally(results, cache.records.len());
+    let min_quality = cache.min_quality;
+    cache.rebuild_index(min_quality);
+    report.seconds = start.elapsed().as_secs_f64();
+    report
 }
 
 /// Neighbour clamping (Křivánek et al. 2006) of irradiance records; see

@@ -87,7 +87,9 @@ use super::overture::{
 };
 use super::radiance_gather::{gather_radiance, project_strata, BoundaryTables, RadianceGather};
 use super::radius::RadiusRule;
-use super::temporal::{budget, refresh_cells, CellRefresh, Motion, StoredStrata, StrataSite};
+use super::temporal::{
+    budget, refresh_cells, CellRefresh, Motion, StoredStrata, StrataSite, TemporalReport,
+};
 use super::{Metric, SphereIndex, MIN_WEIGHT};
 use crate::brdf::hsh_table::HshBrdfTable;
 use crate::color::Rgb;
@@ -835,6 +837,7 @@ fn visit_site<E>(
                 out.new.strata.cells = strata.radiance().len();
             }
             let kept = StrataSite {
+                frame: site.frame,
                 ng: site.ng,
                 key: site.key,
             };
@@ -898,25 +901,6 @@ fn record_of<const N2: usize>(
     (record, r.gradient_limited)
 }
 
-/// What one frame's temporal update did to a carried radiance cache
-/// ([`super::temporal`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct TemporalReport {
-    pub records_carried: usize,
-    /// Dropped: moving geometry within their validity sphere.
-    pub records_dropped: usize,
-    /// Re-projected after re-traced cells of theirs changed.
-    pub records_refreshed: usize,
-    /// Whose radius shrank (coverage may be missing where they were).
-    pub radius_shrunk: usize,
-    pub cells: u64,
-    pub cells_moving: u64,
-    pub cells_oldest: u64,
-    pub moved_triangles: usize,
-    pub counters: Counters,
-    pub seconds: f64,
-}
-
 /// One frame's temporal update of `cache` (its records carried from the
 /// previous frame, each with its cells): drop, re-trace and re-project as
 /// [`super::temporal`] says, at refresh share `refresh`.
@@ -938,21 +922,11 @@ where
         cache.records.len(),
         "every carried record keeps its cells"
     );
-    let mut report = TemporalReport {
-        records_carried: cache.records.len(),
-        moved_triangles: motion.map_or(0, Motion::triangles),
-        ..TemporalReport::default()
-    };
-    if cache.records.is_empty() || cells == 0 {
+    let (mut report, keep) =
+        TemporalReport::start(cache.records.iter().map(|r| (r.p, r.radius)), cells, motion);
+    let Some(keep) = keep else {
         return report;
-    }
-    // 1. Drop records with moving geometry inside their validity sphere.
-    let keep: Vec<bool> = cache
-        .records
-        .iter()
-        .map(|r| motion.is_none_or(|m| !m.meets_sphere(r.p, r.radius)))
-        .collect();
-    report.records_dropped = keep.iter().filter(|&&k| !k).count();
+    };
     if report.records_dropped > 0 {
         cache.strata.retain(&keep);
         let mut data = Vec::with_capacity(cache.data.len());
@@ -1046,14 +1020,7 @@ where
             (done, shrunk, counters)
         })
         .collect();
-    for (done, shrunk, counters) in results {
-        report.cells_moving += u64::from(done.moving);
-        report.cells_oldest += u64::from(done.oldest);
-        report.records_refreshed += usize::from(done.changed);
-        report.radius_shrunk += usize::from(shrunk);
-        report.counters.merge(&counters);
-    }
-    report.cells = (cache.records.len() * cells) as u64;
+    report.tally(results, cache.records.len());
     let min_quality = cache.min_quality;
     cache.rebuild_index(min_quality);
     report.seconds = start.elapsed().as_secs_f64();

@@ -51,12 +51,14 @@ use super::hemisphere::{cell_world_ray, trace_cell, GatherRay, HemisphereQuery};
 use crate::accel::Accel;
 use crate::color::Rgb;
 use crate::geometry::Ray;
-use crate::math::Sampler;
+use crate::math::{Frame, Sampler};
 use crate::stats::Counters;
 
 /// What rebuilds a carried record's gather query besides the record itself.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StrataSite {
+    /// The record's shading frame (its gather's local frame).
+    pub frame: Frame,
     /// Geometric normal on the frame's side (ray offsetting).
     pub ng: Vec3,
     /// The record's sampler key.
@@ -203,6 +205,82 @@ impl Motion {
     }
 }
 
+/// What one frame's temporal update did to a carried cache
+/// ([`super::temporal`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TemporalReport {
+    pub records_carried: usize,
+    /// Dropped: moving geometry within their validity sphere.
+    pub records_dropped: usize,
+    /// Re-projected after re-traced cells of theirs changed.
+    pub records_refreshed: usize,
+    /// Whose radius shrank (coverage may be missing where they were).
+    pub radius_shrunk: usize,
+    pub cells: u64,
+    pub cells_moving: u64,
+    pub cells_oldest: u64,
+    pub moved_triangles: usize,
+    pub counters: Counters,
+    pub seconds: f64,
+}
+
+impl TemporalReport {
+    /// A frame's report begun for carried records (centre, validity radius)
+    /// of `cells` cells each, and which to keep: those whose validity sphere
+    /// no moved triangle meets (`None`: no record, nothing to do).
+    pub fn start(
+        records: impl ExactSizeIterator<Item = (Vec3, f32)>,
+        cells: usize,
+        motion: Option<&Motion>,
+    ) -> (TemporalReport, Option<Vec<bool>>) {
+        let mut report = TemporalReport {
+            records_carried: records.len(),
+            moved_triangles: motion.map_or(0, Motion::triangles),
+            ..TemporalReport::default()
+        };
+        if report.records_carried == 0 || cells == 0 {
+            return (report, None);
+        }
+        let keep: Vec<bool> = records
+            .map(|(p, r)| motion.is_none_or(|m| !m.meets_sphere(p, r)))
+            .collect();
+        report.records_dropped = keep.iter().filter(|&&k| !k).count();
+        report.cells = cells as u64;
+        (report, Some(keep))
+    }
+
+    /// Add the per-record outcomes (cells re-traced, radius shrunk, rays) of
+    /// the `records` kept.
+    pub fn tally(&mut self, results: Vec<(CellRefresh, bool, Counters)>, records: usize) {
+        for (done, shrunk, counters) in results {
+            self.cells_moving += u64::from(done.moving);
+            self.cells_oldest += u64::from(done.oldest);
+            self.records_refreshed += usize::from(done.changed);
+            self.radius_shrunk += usize::from(shrunk);
+            self.counters.merge(&counters);
+        }
+        self.cells *= records as u64;
+    }
+
+    /// The stats JSON's `temporal` object.
+    pub fn to_json(&self) -> serde_json::Value {
+        let cells = self.cells.max(1) as f64;
+        serde_json::json!({
+            "records_carried": self.records_carried,
+            "records_dropped": self.records_dropped,
+            "records_refreshed": self.records_refreshed,
+            "records_radius_shrunk": self.radius_shrunk,
+            "moved_triangles": self.moved_triangles,
+            "cells": self.cells,
+            "cells_moving": self.cells_moving,
+            "cells_oldest": self.cells_oldest,
+            "refreshed_share": (self.cells_moving + self.cells_oldest) as f64 / cells,
+            "rays": self.counters.rays + self.counters.shadow_rays,
+            "seconds": self.seconds,
+        })
+    }
+}
+
 /// Cells one record's update re-traced.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct CellRefresh {
@@ -292,7 +370,6 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::Frame;
 
     fn query() -> HemisphereQuery {
         HemisphereQuery {
@@ -426,6 +503,7 @@ mod tests {
         let mut s = StoredStrata::new(2);
         for k in 0..4u32 {
             let site = StrataSite {
+                frame: Frame::from_normal(Vec3::Z),
                 ng: Vec3::Z,
                 key: k,
             };

@@ -64,10 +64,9 @@ fn triangles(scene: &scene::Scene) -> Vec<[glam::Vec3; 3]> {
 
 /// What frame `scene` starts from given the carry: the previous frame's
 /// cache when its appearance (everything but the vertex positions) is this
-/// frame's — the radiance cache then refreshed for the motion, the
-/// irradiance cache only while nothing moved — else a fresh cache; and the
-/// radiance cache's temporal step (it keeps its records' cells from the
-/// first frame on).
+/// frame's and it is this integrator's, refreshed for the motion since
+/// (`cache/temporal.rs`), else a fresh cache; and the temporal step (a
+/// fresh cache keeps its records' cells from its first frame on).
 pub fn from_carry(
     carry: &mut Carry,
     scene: &scene::Scene,
@@ -75,9 +74,9 @@ pub fn from_carry(
     settings: &crate::settings::RenderSettings,
 ) -> (
     Option<cache_file::CacheInput>,
-    Option<crate::integrators::radiance_cache::TemporalStep>,
+    Option<crate::integrators::TemporalStep>,
 ) {
-    use crate::integrators::radiance_cache::TemporalStep;
+    use crate::integrators::TemporalStep;
     let radiance = settings.integrator == crate::settings::IntegratorKind::RadianceCache;
     let fresh = TemporalStep {
         motion: None,
@@ -85,29 +84,28 @@ pub fn from_carry(
         same_view: false,
     };
     let Some(state) = carry.state.take() else {
-        return (None, radiance.then_some(fresh));
+        return (None, Some(fresh));
     };
     if state.appearance != crate::scene::fingerprint::appearance_hash(scene)
         || state.triangles.len() != scene.mesh.indices.len()
     {
-        return (None, radiance.then_some(fresh));
+        return (None, Some(fresh));
+    }
+    let same_kind = matches!(
+        (&state.input, radiance),
+        (cache_file::CacheInput::Radiance(_), true)
+            | (cache_file::CacheInput::Irradiance(..), false)
+    );
+    if !same_kind {
+        return (None, Some(fresh));
     }
     let now = triangles(scene);
-    let motion = crate::cache::temporal::Motion::between(&state.triangles, &now);
-    match state.input {
-        cache_file::CacheInput::Radiance(input) if radiance => {
-            let step = TemporalStep {
-                motion,
-                refresh: carry.refresh,
-                same_view: state.view == cache_file::view_of(camera, settings),
-            };
-            (Some(cache_file::CacheInput::Radiance(input)), Some(step))
-        }
-        input @ cache_file::CacheInput::Irradiance(..) if motion.is_none() && !radiance => {
-            (Some(input), None)
-        }
-        _ => (None, radiance.then_some(fresh)),
-    }
+    let step = TemporalStep {
+        motion: crate::cache::temporal::Motion::between(&state.triangles, &now),
+        refresh: carry.refresh,
+        same_view: state.view == cache_file::view_of(camera, settings),
+    };
+    (Some(state.input), Some(step))
 }
 
 /// Keep this frame's cache (taken out of its report) for the next frame.

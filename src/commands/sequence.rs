@@ -9,11 +9,10 @@
 //! `--temporal on` (the default) the cache is carried in memory from frame to
 //! frame ([`super::render::Carry`]): while the scene's appearance (topology,
 //! materials, textures, lights: everything but the vertex positions) is
-//! unchanged, the radiance cache's records are refreshed for the motion since
-//! the previous frame and the overture adds records only where coverage is
-//! missing (`cache/temporal.rs`, which says what frame k depends on); the
-//! irradiance cache carries its records while nothing moves and starts
-//! afresh when geometry moved. A changed appearance starts a fresh cache.
+//! unchanged, the cache's records are refreshed for the motion since the
+//! previous frame and the overture adds records only where coverage is
+//! missing (`cache/temporal.rs`, which says what frame k depends on). A
+//! changed appearance starts a fresh cache.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;

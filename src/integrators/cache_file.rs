@@ -20,8 +20,9 @@ use std::path::Path;
 use std::time::Instant;
 
 use super::irradiance_cache::run_irradiance_cache;
-use super::radiance_cache::{input_materials, run_radiance_cache, RadianceInput, TemporalStep};
+use super::radiance_cache::{input_materials, run_radiance_cache, RadianceInput};
 use super::CacheReport;
+use super::TemporalStep;
 use crate::cache::file::{
     made_with, settings_key, CacheFile, CacheFileError, CacheKind, CacheMeta, MaterialChoice, Part,
     Payload, Progress, View,
@@ -191,8 +192,7 @@ pub fn load(
 
 /// Run the settings' cache integrator, from `input` if given, over the
 /// overture passes `plan`, with or without the final pass, as a frame of a
-/// temporal sequence with `temporal` (the radiance cache's refresh,
-/// `cache/temporal.rs`; the irradiance cache carries its records as they are).
+/// temporal sequence with `temporal` (`cache/temporal.rs`).
 /// `settings.integrator` must be a cache's.
 #[allow(clippy::too_many_arguments)]
 pub fn run_cached(
@@ -219,6 +219,7 @@ pub fn run_cached(
                 input,
                 plan,
                 final_pass,
+                temporal,
             );
             (out, CacheReport::Irradiance(Box::new(r)))
         }

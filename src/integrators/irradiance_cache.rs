@@ -52,8 +52,9 @@
 
 use std::time::Instant;
 
-use crate::cache::irradiance::{extend, fill};
+use crate::cache::irradiance::{extend, fill, refresh_irradiance};
 use crate::cache::overture::{FillReport, FinalPassStats, PassPlan};
+use crate::cache::temporal::{StoredStrata, TemporalReport};
 use crate::cache::{IrradianceCache, LookupCounters, Metric};
 use crate::color::Rgb;
 use crate::geometry::Ray;
@@ -102,6 +103,8 @@ pub struct IrradianceCacheReport {
     pub final_seconds: f64,
     /// Rays spent filling, cumulated over the cache files it started from.
     pub fill_rays: u64,
+    /// The temporal update of a carried cache (`cache/temporal.rs`).
+    pub temporal: Option<TemporalReport>,
     /// Whether every overture pass of this view is merged.
     pub overture_complete: bool,
 }
@@ -124,6 +127,9 @@ impl IrradianceCacheReport {
             "record_bytes".into(),
             std::mem::size_of::<crate::cache::IrradianceRecord>().into(),
         );
+        if let Some(t) = &self.temporal {
+            map.insert("temporal".into(), t.to_json());
+        }
         serde_json::Value::Object(map)
     }
 }
@@ -137,8 +143,16 @@ pub fn render_irradiance_cache(
     show_progress: bool,
 ) -> (RenderOutput, IrradianceCacheReport) {
     let plan = PassPlan::all(settings);
-    let (out, report) =
-        run_irradiance_cache(scene, camera, settings, show_progress, None, &plan, true);
+    let (out, report) = run_irradiance_cache(
+        scene,
+        camera,
+        settings,
+        show_progress,
+        None,
+        &plan,
+        true,
+        None,
+    );
     (
         out.unwrap_or_else(|| unreachable!("the final pass ran")),
         report,
@@ -149,7 +163,11 @@ pub fn render_irradiance_cache(
 /// rays their fill spent), running
 /// the overture passes `plan` only (none: the file covers the view; a share:
 /// one process's part of a distributed pass, returned as the report's
-/// cache), and the final pass when `final_pass`.
+/// cache), and the final pass when `final_pass`. With `temporal` the cache
+/// keeps its records' cells and a carried `input` is refreshed first
+/// ([`refresh_irradiance`]; the overture is skipped when the view is the
+/// previous frame's and no record was dropped or shrank).
+#[allow(clippy::too_many_arguments)]
 pub fn run_irradiance_cache(
     scene: &Scene,
     camera: &PerspectiveCamera,
@@ -158,6 +176,7 @@ pub fn run_irradiance_cache(
     input: Option<(IrradianceCache, u64)>,
     plan: &PassPlan,
     final_pass: bool,
+    temporal: Option<super::TemporalStep>,
 ) -> (Option<RenderOutput>, IrradianceCacheReport) {
     let params = PathParams {
         max_depth: settings.max_depth,
@@ -166,8 +185,37 @@ pub fn run_irradiance_cache(
     let start = Instant::now();
     let estimate = crate::integrators::gather_estimator(scene, params);
     let prior_rays = input.as_ref().map_or(0, |(_, rays)| *rays);
-    let (cache, fill_report) = match input.map(|(c, _)| c) {
-        Some(cache) if plan.passes.is_empty() => (cache, FillReport::default()),
+    let mut initial = input.map(|(c, _)| c);
+    let mut temporal_report = None;
+    let mut skip_overture = false;
+    if let Some(step) = &temporal {
+        match initial.as_mut() {
+            Some(cache) => {
+                let r = refresh_irradiance(
+                    settings,
+                    &estimate,
+                    cache,
+                    step.motion.as_ref(),
+                    step.refresh,
+                );
+                skip_overture = step.same_view && r.records_dropped == 0 && r.radius_shrunk == 0;
+                temporal_report = Some(r);
+            }
+            None => {
+                // The first frame: new records keep their cells.
+                let c = &settings.cache;
+                initial = Some(IrradianceCache {
+                    use_gradients: c.use_gradients,
+                    min_quality: c.quality * c.quality_adjustment,
+                    strata: StoredStrata::new((c.gather_theta * c.gather_phi) as usize),
+                    ..IrradianceCache::default()
+                });
+            }
+        }
+    }
+    let temporal_seconds = temporal_report.as_ref().map_or(0.0, |r| r.seconds);
+    let (cache, fill_report) = match initial {
+        Some(cache) if plan.passes.is_empty() || skip_overture => (cache, FillReport::default()),
         Some(cache) => extend(scene, camera, settings, &estimate, cache, plan),
         None if *plan == PassPlan::all(settings) => fill(scene, camera, settings, &estimate),
         None => {
@@ -182,7 +230,7 @@ pub fn run_irradiance_cache(
     };
     let overture_complete =
         plan.share.is_none() && plan.passes.end >= settings.cache.overture_spacings.len();
-    let overture_seconds = start.elapsed().as_secs_f64();
+    let overture_seconds = start.elapsed().as_secs_f64() - temporal_seconds;
     let c = &settings.cache;
     let lookups = LookupCounters::default();
     let integrator = IrradianceCacheIntegrator {
@@ -198,15 +246,21 @@ pub fn run_irradiance_cache(
     let mut out = final_pass.then(|| render(scene, camera, settings, &integrator, show_progress));
     let final_seconds = out.as_ref().map_or(0.0, |o| o.seconds);
     if let Some(out) = &mut out {
-        out.seconds += overture_seconds;
+        out.seconds += overture_seconds + temporal_seconds;
         let mut overture = fill_report.counters;
         overture.samples = 0;
         overture.camera_rays = 0;
         out.counters.merge(&overture);
+        if let Some(t) = &temporal_report {
+            out.counters.merge(&t.counters);
+        }
     }
     let (final_lookups, final_hits) = lookups.totals();
+    let refresh_rays = temporal_report
+        .as_ref()
+        .map_or(0, |t| t.counters.rays + t.counters.shadow_rays);
     let fill_report_rays =
-        prior_rays + fill_report.counters.rays + fill_report.counters.shadow_rays;
+        prior_rays + fill_report.counters.rays + fill_report.counters.shadow_rays + refresh_rays;
     let report = IrradianceCacheReport {
         fill: fill_report,
         lookups: final_lookups,
@@ -216,6 +270,7 @@ pub fn run_irradiance_cache(
         cache,
         fill_rays: fill_report_rays,
         overture_complete,
+        temporal: temporal_report,
     };
     (out, report)
 }

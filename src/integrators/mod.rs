@@ -72,6 +72,16 @@ pub fn render_with_report(
     }
 }
 
+/// A frame of a temporal sequence (`cache/temporal.rs`): the motion since the
+/// previous frame (with a carried cache), the refresh share, and whether the
+/// camera view is the previous frame's.
+#[derive(Default)]
+pub struct TemporalStep {
+    pub motion: Option<crate::cache::temporal::Motion>,
+    pub refresh: f32,
+    pub same_view: bool,
+}
+
 /// What a caching integrator reports.
 #[derive(Debug)]
 pub enum CacheReport {

@@ -55,6 +55,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::TemporalStep;
 use crate::brdf::AnyBrdf;
 use crate::cache::overture::PassPlan;
 use crate::cache::radiance::{
@@ -62,7 +63,6 @@ use crate::cache::radiance::{
     shade_clamped, FillContext, MaterialShading, RadianceCache, ShadingMode,
 };
 use crate::cache::radiance_gather::BoundaryTables;
-use crate::cache::temporal::Motion;
 use crate::cache::{LookupCounters, Metric};
 use crate::color::Rgb;
 use crate::geometry::Ray;
@@ -306,16 +306,6 @@ pub struct RadianceInput {
     pub bake_seconds: f64,
     /// Rays the fill has spent so far ([`crate::cache::file::CacheMeta::fill_rays`]).
     pub fill_rays: u64,
-}
-
-/// A frame of a temporal sequence (`temporal.rs`): the motion since the
-/// previous frame (with a carried cache), the refresh share, and whether the
-/// camera view is the previous frame's.
-#[derive(Default)]
-pub struct TemporalStep {
-    pub motion: Option<Motion>,
-    pub refresh: f32,
-    pub same_view: bool,
 }
 
 /// The materials' shading a cache file's `choices` record, re-baked for

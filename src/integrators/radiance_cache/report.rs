@@ -4,9 +4,8 @@
 use super::band_pilot::PilotEstimate;
 use super::vertex_sample_pilot::{VertexSampleEstimate, VertexSamplePrediction};
 use crate::cache::overture::FinalPassStats;
-use crate::cache::radiance::{
-    MaterialShading, RadianceCache, RadianceFillReport, ShadingMode, TemporalReport,
-};
+use crate::cache::radiance::{MaterialShading, RadianceCache, RadianceFillReport, ShadingMode};
+use crate::cache::temporal::TemporalReport;
 
 /// What the radiance cache did during a render (stats JSON, debug view).
 #[derive(Debug)]
@@ -109,23 +108,7 @@ impl RadianceCacheReport {
             map.extend(own);
         }
         if let Some(t) = &self.temporal {
-            let cells = t.cells.max(1) as f64;
-            map.insert(
-                "temporal".into(),
-                serde_json::json!({
-                    "records_carried": t.records_carried,
-                    "records_dropped": t.records_dropped,
-                    "records_refreshed": t.records_refreshed,
-                    "records_radius_shrunk": t.radius_shrunk,
-                    "moved_triangles": t.moved_triangles,
-                    "cells": t.cells,
-                    "cells_moving": t.cells_moving,
-                    "cells_oldest": t.cells_oldest,
-                    "refreshed_share": (t.cells_moving + t.cells_oldest) as f64 / cells,
-                    "rays": t.counters.rays + t.counters.shadow_rays,
-                    "seconds": t.seconds,
-                }),
-            );
+            map.insert("temporal".into(), t.to_json());
         }
         serde_json::Value::Object(map)
     }
