@@ -226,6 +226,9 @@ pub struct RadianceCache {
     /// Each record's gather cells, kept for a temporal cache
     /// ([`super::temporal`]); empty otherwise.
     pub strata: StoredStrata,
+    /// Per record, whether a lookup (or an overture coverage query) read it
+    /// since [`RadianceCache::start_use_marks`]; empty: not tracked.
+    pub used: Vec<std::sync::atomic::AtomicBool>,
 }
 
 /// What one lookup interpolated.
@@ -242,6 +245,39 @@ pub struct Interpolated<const N2: usize> {
 }
 
 impl RadianceCache {
+    /// Start tracking which records lookups read (one flag per record).
+    pub fn start_use_marks(&mut self) {
+        self.used.clear();
+        self.used
+            .resize_with(self.records.len(), std::sync::atomic::AtomicBool::default);
+    }
+
+    /// The flags since [`start_use_marks`](Self::start_use_marks) (false for
+    /// records added since), tracking stopped.
+    pub fn take_use_marks(&mut self) -> Vec<bool> {
+        let mut used: Vec<bool> = self.used.drain(..).map(|u| u.into_inner()).collect();
+        used.resize(self.records.len(), false);
+        used
+    }
+
+    /// Track the records added since [`start_use_marks`](Self::start_use_marks)
+    /// too (not read yet), keeping the others' flags.
+    pub fn extend_use_marks(&mut self) {
+        self.used
+            .resize_with(self.records.len(), std::sync::atomic::AtomicBool::default);
+    }
+
+    /// Mark record `i` read (once: later readers only load the flag).
+    #[inline]
+    fn mark(&self, i: u32) {
+        use std::sync::atomic::Ordering::Relaxed;
+        if let Some(u) = self.used.get(i as usize) {
+            if !u.load(Relaxed) {
+                u.store(true, Relaxed);
+            }
+        }
+    }
+
     pub fn rebuild_index(&mut self, min_quality: f32) {
         self.min_quality = min_quality;
         let depths = self.records.iter().map(|r| r.depth).max().unwrap_or(0) as usize;
@@ -361,6 +397,7 @@ impl RadianceCache {
                 weight_sq += w * w;
                 noise += w * w * r.noise;
                 on_record(i, w);
+                self.mark(i);
             }
         };
         self.for_each_at(p, depth, &mut visit);
@@ -421,9 +458,10 @@ impl RadianceCache {
         extra: &[RadianceRecord],
     ) -> (f32, f32) {
         let (mut weight, mut reach) = (0.0, 0.0f32);
-        let mut visit = |_: u32, r: &RadianceRecord| {
+        let mut visit = |i: u32, r: &RadianceRecord| {
             if r.depth == depth && r.bands as usize >= bands && !r.occluded(p) {
                 if let Some(w) = metric.weight_sphere(r.p, r.frame.n, r.radius, p, n) {
+                    self.mark(i);
                     weight += w;
                     reach = reach.max(r.radius.min(r.geometric_radius) - (p - r.p).length());
                 }
@@ -910,6 +948,7 @@ pub fn refresh_radiance<E>(
     cache: &mut RadianceCache,
     motion: Option<&Motion>,
     refresh: f32,
+    same_view: bool,
 ) -> TemporalReport
 where
     E: Fn(&GatherRay, &mut Sampler, &mut Counters) -> (Rgb, f32) + Sync,
@@ -917,6 +956,7 @@ where
     use rayon::prelude::*;
     let start = std::time::Instant::now();
     let cells = cache.strata.cells;
+    let used = cache.take_use_marks();
     assert_eq!(
         cache.strata.len(),
         cache.records.len(),
@@ -924,10 +964,17 @@ where
     );
     let (mut report, keep) =
         TemporalReport::start(cache.records.iter().map(|r| (r.p, r.radius)), cells, motion);
-    let Some(keep) = keep else {
+    let Some(mut keep) = keep else {
         return report;
     };
-    if report.records_dropped > 0 {
+    // Eviction counts frames of a moving camera only.
+    if !same_view {
+        for (k, fresh) in keep.iter_mut().zip(cache.strata.age_records(&used)) {
+            report.records_evicted += usize::from(*k && !fresh);
+            *k &= fresh;
+        }
+    }
+    if keep.iter().any(|&k| !k) {
         cache.strata.retain(&keep);
         let mut data = Vec::with_capacity(cache.data.len());
         let mut records = Vec::with_capacity(cache.records.len());
@@ -1023,6 +1070,7 @@ where
     report.tally(results, cache.records.len());
     let min_quality = cache.min_quality;
     cache.rebuild_index(min_quality);
+    cache.start_use_marks();
     report.seconds = start.elapsed().as_secs_f64();
     report
 }

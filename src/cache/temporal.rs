@@ -38,6 +38,11 @@
 //! the moving object on a wall the cell sees) is picked up by step 3 only:
 //! it is fully refreshed after ⌈1 / refresh⌉ frames.
 //!
+//! # Eviction
+//! A record that no lookup read during [`EVICT_AFTER_FRAMES`] frames of a
+//! moving camera is dropped before the frame's update (use marks set by the
+//! lookups, `RadianceCache::used`).
+//!
 //! # What frame k depends on
 //! The records carried into it (placed by frames since the cache last
 //! started afresh, each at its placing frame's camera), the frame at which
@@ -75,7 +80,16 @@ pub struct StoredStrata {
     pub distance: Vec<f32>,
     /// Frames since the cell was traced.
     pub age: Vec<u16>,
+    /// Per record, frames with a moving camera since a lookup last read it
+    /// (eviction, [`EVICT_AFTER_FRAMES`]).
+    pub idle: Vec<u16>,
 }
+
+/// A carried record that no lookup read for this many frames of a moving
+/// camera is evicted (it lies out of view; the overture re-places records
+/// if the view comes back). Frames whose view is the previous frame's do
+/// not count: a still camera evicts nothing.
+pub const EVICT_AFTER_FRAMES: u16 = 8;
 
 impl StoredStrata {
     /// Strata of `cells` cells per record.
@@ -102,6 +116,7 @@ impl StoredStrata {
         self.radiance.extend_from_slice(radiance);
         self.distance.extend_from_slice(distance);
         self.age.resize(self.age.len() + radiance.len(), 0);
+        self.idle.push(0);
     }
 
     /// Append another store's records (a tile's, in record order).
@@ -115,6 +130,7 @@ impl StoredStrata {
         self.radiance.extend(other.radiance);
         self.distance.extend(other.distance);
         self.age.extend(other.age);
+        self.idle.extend(other.idle);
     }
 
     /// Keep the records whose `keep` is true (same order).
@@ -125,6 +141,7 @@ impl StoredStrata {
             if k {
                 if w != r {
                     self.sites[w] = self.sites[r];
+                    self.idle[w] = self.idle[r];
                     self.radiance.copy_within(r * c..(r + 1) * c, w * c);
                     self.distance.copy_within(r * c..(r + 1) * c, w * c);
                     self.age.copy_within(r * c..(r + 1) * c, w * c);
@@ -133,6 +150,7 @@ impl StoredStrata {
             }
         }
         self.sites.truncate(w);
+        self.idle.truncate(w);
         self.radiance.truncate(w * c);
         self.distance.truncate(w * c);
         self.age.truncate(w * c);
@@ -144,6 +162,22 @@ impl StoredStrata {
             + self.radiance.len() * std::mem::size_of::<Rgb>()
             + self.distance.len() * 4
             + self.age.len() * 2
+            + self.idle.len() * 2
+    }
+
+    /// Count a frame for eviction: records `used` by a lookup are no longer
+    /// idle, the others one frame more; returns which to keep (idle at most
+    /// [`EVICT_AFTER_FRAMES`]).
+    pub fn age_records(&mut self, used: &[bool]) -> Vec<bool> {
+        debug_assert_eq!(used.len(), self.idle.len());
+        self.idle
+            .iter_mut()
+            .zip(used)
+            .map(|(idle, &u)| {
+                *idle = if u { 0 } else { idle.saturating_add(1) };
+                *idle <= EVICT_AFTER_FRAMES
+            })
+            .collect()
     }
 }
 
@@ -212,6 +246,8 @@ pub struct TemporalReport {
     pub records_carried: usize,
     /// Dropped: moving geometry within their validity sphere.
     pub records_dropped: usize,
+    /// Evicted: no lookup read them for [`EVICT_AFTER_FRAMES`] frames.
+    pub records_evicted: usize,
     /// Re-projected after re-traced cells of theirs changed.
     pub records_refreshed: usize,
     /// Whose radius shrank (coverage may be missing where they were).
@@ -268,6 +304,7 @@ impl TemporalReport {
         serde_json::json!({
             "records_carried": self.records_carried,
             "records_dropped": self.records_dropped,
+            "records_evicted": self.records_evicted,
             "records_refreshed": self.records_refreshed,
             "records_radius_shrunk": self.radius_shrunk,
             "moved_triangles": self.moved_triangles,
@@ -496,6 +533,28 @@ mod tests {
         assert_eq!(r.oldest, 0);
         assert!(motion.meets_sphere(Vec3::new(0.0, 0.0, 0.2), 0.31));
         assert!(!motion.meets_sphere(Vec3::new(0.0, 0.0, 0.2), 0.29));
+    }
+
+    /// A record no lookup reads is evicted after `EVICT_AFTER_FRAMES` counted
+    /// frames; a read resets its count.
+    #[test]
+    fn idle_records_are_evicted() {
+        let mut s = StoredStrata::new(1);
+        for k in 0..2u32 {
+            let site = StrataSite {
+                frame: Frame::from_normal(Vec3::Z),
+                ng: Vec3::Z,
+                key: k,
+            };
+            s.push(site, &[Rgb::ZERO], &[1.0]);
+        }
+        for frame in 1..=EVICT_AFTER_FRAMES {
+            // Record 1 is read every other frame.
+            let keep = s.age_records(&[false, frame % 2 == 0]);
+            assert_eq!(keep, vec![true, true], "frame {frame}");
+        }
+        assert_eq!(s.age_records(&[false, false]), vec![false, true]);
+        assert_eq!(s.idle, vec![EVICT_AFTER_FRAMES + 1, 1]);
     }
 
     #[test]

@@ -476,11 +476,19 @@ pub fn run_radiance_cache(
     let mut temporal_report = None;
     let mut skip_overture = false;
     if let (Some(step), Some(cache)) = (&temporal, initial.as_mut()) {
-        let r = refresh_radiance(&ctx, &estimator, cache, step.motion.as_ref(), step.refresh);
-        skip_overture = step.same_view && r.records_dropped == 0 && r.radius_shrunk == 0;
+        let r = refresh_radiance(
+            &ctx,
+            &estimator,
+            cache,
+            step.motion.as_ref(),
+            step.refresh,
+            step.same_view,
+        );
+        skip_overture =
+            step.same_view && r.records_dropped + r.records_evicted == 0 && r.radius_shrunk == 0;
         temporal_report = Some(r);
     }
-    let (cache, fill) = match initial {
+    let (mut cache, fill) = match initial {
         Some(cache) if plan.passes.is_empty() || skip_overture => (cache, Default::default()),
         Some(cache) => extend_radiance(&ctx, &estimator, cache, plan),
         None if *plan == PassPlan::all(settings) => fill_radiance(&ctx, &estimator),
@@ -495,6 +503,10 @@ pub fn run_radiance_cache(
             extend_radiance(&ctx, &estimator, empty, plan)
         }
     };
+    if temporal.is_some() {
+        // Which records this frame's lookups read (eviction, `cache/temporal.rs`).
+        cache.extend_use_marks();
+    }
     let overture_complete =
         plan.share.is_none() && plan.passes.end >= settings.cache.overture_spacings.len();
     let spent = |c: &Counters| c.rays + c.shadow_rays;
