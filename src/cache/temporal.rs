@@ -298,6 +298,13 @@ impl TemporalReport {
         self.cells *= records as u64;
     }
 
+    /// Whether every carried record is still there at its old radius or
+    /// larger: the coverage is the previous frame's (an unchanged view then
+    /// needs no overture).
+    pub fn keeps_coverage(&self) -> bool {
+        self.records_dropped + self.records_evicted == 0 && self.radius_shrunk == 0
+    }
+
     /// The stats JSON's `temporal` object.
     pub fn to_json(&self) -> serde_json::Value {
         let cells = self.cells.max(1) as f64;

@@ -198,7 +198,7 @@ pub fn run_irradiance_cache(
                     step.motion.as_ref(),
                     step.refresh,
                 );
-                skip_overture = step.same_view && r.records_dropped == 0 && r.radius_shrunk == 0;
+                skip_overture = step.same_view && r.keeps_coverage();
                 temporal_report = Some(r);
             }
             None => {

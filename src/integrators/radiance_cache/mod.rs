@@ -484,8 +484,7 @@ pub fn run_radiance_cache(
             step.refresh,
             step.same_view,
         );
-        skip_overture =
-            step.same_view && r.records_dropped + r.records_evicted == 0 && r.radius_shrunk == 0;
+        skip_overture = step.same_view && r.keeps_coverage();
         temporal_report = Some(r);
     }
     let (mut cache, fill) = match initial {
