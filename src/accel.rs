@@ -1,25 +1,41 @@
 //! Ray–scene intersection: the only module that knows obvhs.
 //!
-//! A compressed wide BVH (CWBVH; Ylitie, Karras, Laine, "Efficient Incoherent Ray
-//! Traversal on GPUs Through Compressed Wide BVHs", HPG 2017) built by obvhs'
-//! PLOC builder, traversed with obvhs' generic closures. The ray–triangle test in
-//! the callback is the watertight test of Woop, Benthin, Wald, "Watertight
-//! Ray/Triangle Intersection", JCGT 2(1), 2013 (obvhs' own Möller–Trumbore test
-//! lets rays slip through shared edges of closed meshes), with the f64 fallback
-//! of its section 4 when an edge function is exactly zero.
+//! Compressed wide BVHs (CWBVH; Ylitie, Karras, Laine, "Efficient Incoherent
+//! Ray Traversal on GPUs Through Compressed Wide BVHs", HPG 2017) built by
+//! obvhs' PLOC builder (parallel over rayon's pool), traversed with obvhs'
+//! generic closures. The ray–triangle test in the callback is the watertight
+//! test of Woop, Benthin, Wald, "Watertight Ray/Triangle Intersection", JCGT
+//! 2(1), 2013 (obvhs' own Möller–Trumbore test lets rays slip through shared
+//! edges of closed meshes), with the f64 fallback of its section 4 when an
+//! edge function is exactly zero.
+//!
+//! Two levels (pbrt-v4's instancing, `BVHAggregate` over `TransformedPrimitive`):
+//! one bottom-level BVH per stored mesh — the world-space mesh and every
+//! shared object-space mesh, built in parallel — and, when there are
+//! instances, a top-level BVH over the world-space bounds of each placement.
+//! A top-level leaf transforms the ray into the mesh's object space (origin
+//! and direction by the inverse affine map, the direction left unnormalised
+//! so t is the same in both spaces) and traverses that mesh's BVH with the
+//! ray's current tmax. A scene without instances has no top level: its rays
+//! go straight to the world mesh's BVH, exactly as before instancing.
+//!
+//! Triangle ids: the world mesh's triangles are 0..n; placement i's are
+//! `first_triangle(i) + local index`, in the order the caller gives them.
 
 use std::time::Duration;
 
-use glam::{Vec3, Vec3A};
+use glam::{Affine3A, Vec3, Vec3A};
 use obvhs::{cwbvh::CwBvh, ray::RayHit, triangle::Triangle, BvhBuildParams};
 
 use crate::geometry::Ray;
 
-/// Closest hit: triangle index (into the caller's list), t and barycentrics
-/// (b1, b2) of vertices 1 and 2 (vertex 0 has 1 − b1 − b2).
+/// Closest hit: triangle id (module doc), the placement it belongs to
+/// ([`WORLD`] for the world mesh), t and barycentrics (b1, b2) of vertices 1
+/// and 2 (vertex 0 has 1 − b1 − b2) in the mesh's own space.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TriangleHit {
     pub triangle: u32,
+    pub instance: u32,
     pub t: f32,
     pub b1: f32,
     pub b2: f32,
@@ -117,61 +133,117 @@ impl WatertightRay {
     }
 }
 
-/// The scene's acceleration structure over world-space triangles.
-pub struct Accel {
-    bvh: CwBvh,
-    /// Triangle vertices in BVH primitive order (index = obvhs primitive id);
-    /// 16-byte aligned so the per-triangle subtractions use SIMD.
-    vertices: Vec<[Vec3A; 3]>,
-    /// BVH primitive id → caller's triangle index.
-    original_index: Vec<u32>,
+/// Triangles in their own space, as positions and index triples.
+#[derive(Clone, Copy)]
+pub struct MeshRef<'a> {
+    pub positions: &'a [Vec3],
+    pub indices: &'a [[u32; 3]],
 }
 
-impl Accel {
-    /// Build over triangles given as vertex triples. Returns the structure and the
-    /// builder's core build time.
-    pub fn build(triangles: &[[Vec3; 3]]) -> (Accel, Duration) {
-        let tris: Vec<Triangle> = triangles
-            .iter()
-            .map(|t| Triangle {
-                v0: Vec3A::from(t[0]),
-                v1: Vec3A::from(t[1]),
-                v2: Vec3A::from(t[2]),
-            })
-            .collect();
-        let mut core = Duration::default();
-        let bvh = if tris.is_empty() {
+/// One placement of a mesh for [`Accel::build_instanced`].
+#[derive(Clone, Copy, Debug)]
+pub struct InstanceRef {
+    /// Index into the `meshes` passed alongside.
+    pub mesh: u32,
+    pub world_from_object: Affine3A,
+}
+
+/// Marks the world mesh in [`TriangleHit::instance`].
+pub const WORLD: u32 = u32::MAX;
+
+/// One mesh's BVH, triangle vertices in BVH primitive order.
+struct Blas {
+    bvh: CwBvh,
+    /// Vertices in BVH primitive order (index = obvhs primitive id); 16-byte
+    /// aligned so the per-triangle subtractions use SIMD.
+    vertices: Vec<[Vec3A; 3]>,
+}
+
+impl Blas {
+    /// BVH over the triangles `subset` of `mesh` (all when `None`); primitive
+    /// ids map back to indices into `mesh.indices`.
+    fn build(mesh: MeshRef, subset: Option<&[u32]>, core: &mut Duration) -> Blas {
+        let corner = |i: u32| Vec3A::from(mesh.positions[i as usize]);
+        let triangle = |t: usize| {
+            let [a, b, c] = mesh.indices[t];
+            Triangle {
+                v0: corner(a),
+                v1: corner(b),
+                v2: corner(c),
+            }
+        };
+        let tris: Vec<Triangle> = match subset {
+            Some(ids) => ids.iter().map(|&t| triangle(t as usize)).collect(),
+            None => (0..mesh.indices.len()).map(triangle).collect(),
+        };
+        let mut bvh = if tris.is_empty() {
             CwBvh::default()
         } else {
-            obvhs::cwbvh::builder::build_cwbvh_from_tris(
-                &tris,
-                BvhBuildParams::medium_build(),
-                &mut core,
-            )
+            let params = if subset.is_some() { BUILD_PIECE } else { BUILD };
+            obvhs::cwbvh::builder::build_cwbvh_from_tris(&tris, params, core)
         };
-        let original_index: Vec<u32> = bvh.primitive_indices.clone();
-        let vertices = original_index
+        drop(tris);
+        if let Some(ids) = subset {
+            for i in &mut bvh.primitive_indices {
+                *i = ids[*i as usize];
+            }
+        }
+        let vertices = bvh
+            .primitive_indices
             .iter()
-            .map(|&i| triangles[i as usize].map(Vec3A::from))
+            .map(|&i| mesh.indices[i as usize].map(corner))
             .collect();
-        (
-            Accel {
-                bvh,
-                vertices,
-                original_index,
-            },
-            core,
-        )
+        Blas { bvh, vertices }
     }
 
-    /// Closest hit along `ray` with 0 < t < ray.tmax.
+    /// One BVH for a mesh of at most [`PIECE_TRIANGLES`] triangles; above,
+    /// BVHs over consecutive runs of the triangles in Morton order of their
+    /// centroids (spatially compact pieces under a top level, built in
+    /// parallel: obvhs' reinsertion and CWBVH conversion are serial).
+    fn pieces(mesh: MeshRef) -> Vec<Vec<u32>> {
+        use rayon::prelude::*;
+        let n = mesh.indices.len();
+        if n <= PIECE_TRIANGLES {
+            return Vec::new();
+        }
+        let centroid = |t: &[u32; 3]| {
+            t.iter().map(|&i| mesh.positions[i as usize]).sum::<Vec3>() / 3.0
+        };
+        let (lo, hi) = mesh
+            .indices
+            .par_iter()
+            .map(|t| (centroid(t), centroid(t)))
+            .reduce(
+                || (Vec3::INFINITY, Vec3::NEG_INFINITY),
+                |a, b| (a.0.min(b.0), a.1.max(b.1)),
+            );
+        let scale = (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE)).recip() * 1023.0;
+        let mut keyed: Vec<(u32, u32)> = mesh
+            .indices
+            .par_iter()
+            .enumerate()
+            .map(|(i, t)| {
+                let q = ((centroid(t) - lo) * scale).clamp(Vec3::ZERO, Vec3::splat(1023.0));
+                (morton3(q.x as u32, q.y as u32, q.z as u32), i as u32)
+            })
+            .collect();
+        keyed.par_sort_unstable();
+        let count = n.div_ceil(PIECE_TRIANGLES);
+        let size = n.div_ceil(count);
+        keyed
+            .chunks(size)
+            .map(|c| c.iter().map(|&(_, i)| i).collect())
+            .collect()
+    }
+
+    /// Closest hit with 0 < t < tmax: (t, b1, b2, caller's triangle index).
     #[inline]
-    pub fn intersect(&self, ray: &Ray) -> Option<TriangleHit> {
+    fn closest(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<(f32, f32, f32, u32)> {
         if self.vertices.is_empty() {
             return None;
         }
-        let wt = WatertightRay::new(ray.origin, ray.dir);
-        let bray = obvhs::ray::Ray::new(ray.origin.into(), ray.dir.into(), 0.0, ray.tmax);
+        let wt = WatertightRay::new(origin, dir);
+        let bray = obvhs::ray::Ray::new(origin.into(), dir.into(), 0.0, tmax);
         let mut hit = RayHit::none();
         let found = self.bvh.ray_traverse(bray, &mut hit, |r, id| {
             match wt.intersect(&self.vertices[id], r.tmax) {
@@ -184,23 +256,18 @@ impl Accel {
         }
         let id = hit.primitive_id as usize;
         // Recompute barycentrics of the winner only.
-        let (t, _, b1, b2) = wt.intersect(&self.vertices[id], ray.tmax)?;
-        Some(TriangleHit {
-            triangle: self.original_index[id],
-            t,
-            b1,
-            b2,
-        })
+        let (t, _, b1, b2) = wt.intersect(&self.vertices[id], tmax)?;
+        Some((t, b1, b2, self.bvh.primitive_indices[id]))
     }
 
-    /// True if anything lies along `ray` with 0 < t < ray.tmax.
+    /// True if anything lies along the ray with 0 < t < tmax.
     #[inline]
-    pub fn occluded(&self, ray: &Ray) -> bool {
+    fn occluded(&self, origin: Vec3, dir: Vec3, tmax: f32) -> bool {
         if self.vertices.is_empty() {
             return false;
         }
-        let wt = WatertightRay::new(ray.origin, ray.dir);
-        let bray = obvhs::ray::Ray::new(ray.origin.into(), ray.dir.into(), 0.0, ray.tmax);
+        let wt = WatertightRay::new(origin, dir);
+        let bray = obvhs::ray::Ray::new(origin.into(), dir.into(), 0.0, tmax);
         !self.bvh.ray_traverse_miss(bray, |r, id| {
             match wt.intersect(&self.vertices[id], r.tmax) {
                 Some((t, ..)) => t,
@@ -209,15 +276,263 @@ impl Accel {
         })
     }
 
-    /// Number of triangles.
+    fn bytes(&self) -> usize {
+        self.bvh.nodes.len() * std::mem::size_of::<obvhs::cwbvh::node::CwBvhNode>()
+            + self.bvh.primitive_indices.len() * 4
+            + self.vertices.len() * std::mem::size_of::<[Vec3A; 3]>()
+    }
+}
+
+/// Meshes above this many triangles are split into pieces ([`Blas::pieces`]).
+const PIECE_TRIANGLES: usize = 1 << 20;
+
+/// 30-bit Morton code of three 10-bit coordinates.
+fn morton3(x: u32, y: u32, z: u32) -> u32 {
+    let spread = |mut v: u32| {
+        v &= 0x3ff;
+        v = (v | (v << 16)) & 0x0300_00ff;
+        v = (v | (v << 8)) & 0x0300_f00f;
+        v = (v | (v << 4)) & 0x030c_30c3;
+        (v | (v << 2)) & 0x0924_9249
+    };
+    spread(x) << 2 | spread(y) << 1 | spread(z)
+}
+
+/// A top-level leaf: a placement of a bottom-level BVH.
+struct Entry {
+    /// Index into `Accel::blas`.
+    blas: u32,
+    /// Placement index, or [`WORLD`].
+    instance: u32,
+    first_triangle: u32,
+    object_from_world: Affine3A,
+}
+
+/// BVH build quality (obvhs presets, chosen by measurement: docs/decisions.md
+/// "BVH build"): medium for whole meshes and the top level, fast for the
+/// pieces of meshes above [`PIECE_TRIANGLES`] (build time is what grows there).
+const BUILD: BvhBuildParams = BvhBuildParams::medium_build();
+const BUILD_PIECE: BvhBuildParams = BvhBuildParams::fast_build();
+}
+
+/// The scene's acceleration structure.
+pub struct Accel {
+    /// The world mesh's BVH first, then one per shared mesh.
+    blas: Vec<Blas>,
+    /// Top level over the world mesh and the placements, in its primitive
+    /// order; `None` without placements.
+    tlas: Option<(CwBvh, Vec<Entry>)>,
+    triangles: usize,
+}
+
+impl Accel {
+    /// Build over world-space triangles given as vertex triples. Returns the
+    /// structure and the builder's core build time.
+    pub fn build(triangles: &[[Vec3; 3]]) -> (Accel, Duration) {
+        let positions: Vec<Vec3> = triangles.iter().flatten().copied().collect();
+        let indices: Vec<[u32; 3]> = (0..triangles.len() as u32)
+            .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+            .collect();
+        Accel::build_instanced(
+            MeshRef {
+                positions: &positions,
+                indices: &indices,
+            },
+            &[],
+            &[],
+        )
+    }
+
+    /// Build over a world-space mesh plus placements of object-space meshes
+    /// (module doc for the triangle ids). Returns the structure and the
+    /// builders' summed core build time.
+    pub fn build_instanced(
+        world: MeshRef,
+        meshes: &[MeshRef],
+        instances: &[InstanceRef],
+    ) -> (Accel, Duration) {
+        use rayon::prelude::*;
+        let all: Vec<MeshRef> = std::iter::once(world)
+            .chain(meshes.iter().copied())
+            .collect();
+        // Jobs: (mesh, piece) — a whole mesh, or its Morton-ordered pieces.
+        let splits: Vec<Vec<Vec<u32>>> = all.iter().map(|&m| Blas::pieces(m)).collect();
+        let mut jobs: Vec<(usize, Option<&[u32]>)> = Vec::new();
+        let mut pieces: Vec<std::ops::Range<u32>> = Vec::with_capacity(all.len());
+        for (m, split) in splits.iter().enumerate() {
+            let start = jobs.len() as u32;
+            if split.is_empty() {
+                jobs.push((m, None));
+            } else {
+                jobs.extend(split.iter().map(|ids| (m, Some(ids.as_slice()))));
+            }
+            pieces.push(start..jobs.len() as u32);
+        }
+        let built: Vec<(Blas, Duration)> = jobs
+            .par_iter()
+            .map(|&(m, subset)| {
+                let mut core = Duration::default();
+                (Blas::build(all[m], subset, &mut core), core)
+            })
+            .collect();
+        drop(splits);
+        let core = built.iter().map(|(_, d)| *d).sum();
+        let blas: Vec<Blas> = built.into_iter().map(|(b, _)| b).collect();
+        let mut triangles = world.indices.len();
+        let flat = instances.is_empty() && pieces[0].len() == 1;
+        let tlas = (!flat).then(|| {
+            let mut entries = Vec::with_capacity(instances.len() + pieces[0].len());
+            let mut bounds = Vec::with_capacity(instances.len() + pieces[0].len());
+            if !world.indices.is_empty() {
+                for b in pieces[0].clone() {
+                    entries.push(Entry {
+                        blas: b,
+                        instance: WORLD,
+                        first_triangle: 0,
+                        object_from_world: Affine3A::IDENTITY,
+                    });
+                    bounds.push(blas[b as usize].bvh.total_aabb);
+                }
+            }
+            for (i, inst) in instances.iter().enumerate() {
+                let count = meshes[inst.mesh as usize].indices.len();
+                if count > 0 {
+                    for b in pieces[inst.mesh as usize + 1].clone() {
+                        entries.push(Entry {
+                            blas: b,
+                            instance: i as u32,
+                            first_triangle: triangles as u32,
+                            object_from_world: inst.world_from_object.inverse(),
+                        });
+                        bounds.push(transformed_bounds(
+                            &blas[b as usize].bvh.total_aabb,
+                            &inst.world_from_object,
+                        ));
+                    }
+                }
+                triangles += count;
+            }
+            let mut top_core = Duration::default();
+            let bvh = obvhs::cwbvh::builder::build_cwbvh(&bounds, BUILD, &mut top_core);
+            let mut slots: Vec<Option<Entry>> = entries.into_iter().map(Some).collect();
+            let ordered = bvh
+                .primitive_indices
+                .iter()
+                .map(|&i| slots[i as usize].take().expect("each placement once"))
+                .collect();
+            (bvh, ordered)
+        });
+        (
+            Accel {
+                blas,
+                tlas,
+                triangles,
+            },
+            core,
+        )
+    }
+
+    /// Closest hit along `ray` with 0 < t < ray.tmax.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<TriangleHit> {
+        let Some((top, entries)) = &self.tlas else {
+            let (t, b1, b2, triangle) = self.blas[0].closest(ray.origin, ray.dir, ray.tmax)?;
+            return Some(TriangleHit {
+                triangle,
+                instance: WORLD,
+                t,
+                b1,
+                b2,
+            });
+        };
+        let mut best = None;
+        let bray = obvhs::ray::Ray::new(ray.origin.into(), ray.dir.into(), 0.0, ray.tmax);
+        let mut top_hit = RayHit::none();
+        top.ray_traverse(bray, &mut top_hit, |r, id| {
+            let e = &entries[id];
+            let (o, d) = to_object(e, ray);
+            match self.blas[e.blas as usize].closest(o, d, r.tmax) {
+                Some((t, b1, b2, local)) => {
+                    best = Some(TriangleHit {
+                        triangle: e.first_triangle + local,
+                        instance: e.instance,
+                        t,
+                        b1,
+                        b2,
+                    });
+                    t
+                }
+                None => f32::INFINITY,
+            }
+        });
+        best
+    }
+
+    /// True if anything lies along `ray` with 0 < t < ray.tmax.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        let Some((top, entries)) = &self.tlas else {
+            return self.blas[0].occluded(ray.origin, ray.dir, ray.tmax);
+        };
+        let bray = obvhs::ray::Ray::new(ray.origin.into(), ray.dir.into(), 0.0, ray.tmax);
+        !top.ray_traverse_miss(bray, |r, id| {
+            let e = &entries[id];
+            let (o, d) = to_object(e, ray);
+            if self.blas[e.blas as usize].occluded(o, d, r.tmax) {
+                0.0
+            } else {
+                f32::INFINITY
+            }
+        })
+    }
+
+    /// Number of triangles (every placement counted).
     pub fn len(&self) -> usize {
-        self.vertices.len()
+        self.triangles
     }
 
     /// True when there are no triangles.
     pub fn is_empty(&self) -> bool {
-        self.vertices.is_empty()
+        self.triangles == 0
     }
+
+    /// Bytes held: bottom-level BVHs (nodes, primitive indices, the vertex
+    /// copies the triangle test reads) and the top level.
+    pub fn bytes(&self) -> usize {
+        let top = self.tlas.as_ref().map_or(0, |(bvh, entries)| {
+            bvh.nodes.len() * std::mem::size_of::<obvhs::cwbvh::node::CwBvhNode>()
+                + bvh.primitive_indices.len() * 4
+                + entries.len() * std::mem::size_of::<Entry>()
+        });
+        self.blas.iter().map(Blas::bytes).sum::<usize>() + top
+    }
+}
+
+/// The ray in a placement's object space (unnormalised direction: same t).
+#[inline]
+fn to_object(e: &Entry, ray: &Ray) -> (Vec3, Vec3) {
+    if e.instance == WORLD {
+        (ray.origin, ray.dir)
+    } else {
+        (
+            e.object_from_world.transform_point3(ray.origin),
+            e.object_from_world.transform_vector3(ray.dir),
+        )
+    }
+}
+
+/// World bounds of an object-space box under `m` (its eight corners).
+fn transformed_bounds(b: &obvhs::aabb::Aabb, m: &Affine3A) -> obvhs::aabb::Aabb {
+    let mut out = obvhs::aabb::Aabb::empty();
+    for i in 0..8 {
+        let corner = Vec3A::new(
+            if i & 1 == 0 { b.min.x } else { b.max.x },
+            if i & 2 == 0 { b.min.y } else { b.max.y },
+            if i & 4 == 0 { b.min.z } else { b.max.z },
+        );
+        out.extend(m.transform_point3a(corner));
+    }
+    out
 }
 
 #[cfg(test)]

@@ -288,6 +288,11 @@ pub struct RenderOptions {
     /// Which glTF animations play: a name, an index, or `all` (every animation at once).
     #[arg(long, value_name = "NAME|INDEX|all", default_value = "all")]
     pub animation: String,
+    /// Meshes that several nodes share: `on` keeps them shared (a two-level
+    /// BVH), `off` copies every placement into world space, `auto` copies
+    /// when all placements together have at most 2²⁰ triangles.
+    #[arg(long, value_enum, default_value_t = InstancingArg::Auto)]
+    pub instancing: InstancingArg,
     /// BRDF library and data folders: the global `--brdfs` / `--data`, filled in by `commands::run`.
     #[arg(skip)]
     pub library: crate::scene::LibraryLocation,
@@ -445,6 +450,35 @@ pub struct BenchArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// Instead: the large-scene table (generated instanced sphere grids, each
+    /// rendered in a child process; `commands/bench_scaling.rs`).
+    #[arg(long)]
+    pub scaling: bool,
+    /// With `--scaling`: also a 16.8 M-triangle unique mesh (writes ≈ 400 MB).
+    #[arg(long, requires = "scaling")]
+    pub unique: bool,
+    /// With `--scaling`: write the scenes into DIR and keep them (default: a
+    /// temporary folder, removed afterwards).
+    #[arg(long, value_name = "DIR", requires = "scaling")]
+    pub scaling_dir: Option<PathBuf>,
+}
+
+/// `--instancing` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum InstancingArg {
+    Auto,
+    On,
+    Off,
+}
+
+impl From<InstancingArg> for crate::scene::Instancing {
+    fn from(a: InstancingArg) -> Self {
+        match a {
+            InstancingArg::Auto => crate::scene::Instancing::Auto,
+            InstancingArg::On => crate::scene::Instancing::Always,
+            InstancingArg::Off => crate::scene::Instancing::Never,
+        }
+    }
 }
 
 /// `on` / `off` switches.

@@ -31,3 +31,12 @@ impl Counters {
         self.russian_roulette_kills += o.russian_roulette_kills;
     }
 }
+
+/// The process's peak resident set size in bytes (Linux `VmHWM` in
+/// `/proc/self/status`); `None` where the kernel does not say.
+pub fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}

@@ -16,7 +16,6 @@ use rayon::prelude::*;
 use serde_json::json;
 
 use super::prepare::prepare;
-use crate::accel::Accel;
 use crate::cli::BenchArgs;
 use crate::error::Error;
 use crate::geometry::spawn_ray;
@@ -52,23 +51,11 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
         .map_err(|e| Error::Usage(format!("cannot start worker threads: {e}")))?;
 
     // BVH build.
-    let triangles: Vec<[glam::Vec3; 3]> = scene
-        .mesh
-        .indices
-        .iter()
-        .map(|i| {
-            [
-                scene.mesh.positions[i[0] as usize],
-                scene.mesh.positions[i[1] as usize],
-                scene.mesh.positions[i[2] as usize],
-            ]
-        })
-        .collect();
     let bvh_seconds = median(
         (0..runs)
             .map(|_| {
                 let t = Instant::now();
-                let _ = Accel::build(&triangles);
+                let _ = pool.install(|| scene.rebuild_accel());
                 t.elapsed().as_secs_f64()
             })
             .collect(),
@@ -128,7 +115,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
         "spp": settings.spp,
         "max_depth": settings.max_depth,
         "threads": pool.current_num_threads(),
-        "triangles": scene.mesh.indices.len(),
+        "triangles": scene.triangle_count(),
         "bvh_build_seconds": bvh_seconds,
         "primary_bounce_rays_per_second": median(ray_rates),
         "path_samples_per_second": median(path_rates),

@@ -26,6 +26,7 @@ use crate::scene::LibraryLocation;
 
 mod assemble;
 mod bench;
+mod bench_scaling;
 mod brdf;
 mod cache;
 mod compare;
@@ -54,6 +55,7 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             args.options.library = location;
             validate::run(&args)
         }
+        Command::Bench(args) if args.scaling => bench_scaling::run(args.json, args.unique, args.scaling_dir.as_deref()),
         Command::Bench(mut args) => {
             args.options.library = location;
             bench::run(&args)

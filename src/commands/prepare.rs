@@ -98,6 +98,7 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
             load_tables: matches!(options.integrator, IntegratorKind::RadianceCache),
             time: options.time,
             animation,
+            instancing: options.instancing.into(),
         },
         environment,
     )?;

@@ -53,12 +53,8 @@ impl Carry {
 
 /// The scene's triangles as vertex triples (the motion test's input).
 fn triangles(scene: &scene::Scene) -> Vec<[glam::Vec3; 3]> {
-    let p = &scene.mesh.positions;
-    scene
-        .mesh
-        .indices
-        .iter()
-        .map(|t| t.map(|i| p[i as usize]))
+    (0..scene.triangle_count() as u32)
+        .map(|t| scene.world_triangle(t))
         .collect()
 }
 
@@ -87,7 +83,7 @@ pub fn from_carry(
         return (None, Some(fresh));
     };
     if state.appearance != crate::scene::fingerprint::appearance_hash(scene)
-        || state.triangles.len() != scene.mesh.indices.len()
+        || state.triangles.len() != scene.triangle_count()
     {
         return (None, Some(fresh));
     }
@@ -272,6 +268,7 @@ pub fn render_one(
         );
     }
     let seconds = total.elapsed().as_secs_f64();
+    let memory = scene.memory();
     let mut stats = json!({
         "scene": args.scene.display().to_string(),
         "integrator": settings.integrator.name(),
@@ -294,7 +291,17 @@ pub fn render_one(
         "nonfinite_samples": c.nonfinite_samples,
         "russian_roulette_kills": c.russian_roulette_kills,
         "records": 0,
-        "triangles": scene.mesh.indices.len(),
+        "triangles": scene.triangle_count(),
+        "stored_triangles": memory.stored_triangles,
+        "instances": scene.instances.len(),
+        "memory": {
+            "geometry_bytes": memory.geometry,
+            "bvh_bytes": memory.bvh,
+            "texture_bytes": memory.textures,
+            "geometry_and_bvh_bytes_per_stored_triangle":
+                (memory.geometry + memory.bvh) as f64 / memory.stored_triangles.max(1) as f64,
+            "peak_rss_bytes": crate::stats::peak_rss_bytes(),
+        },
         "degenerate_triangles_skipped": scene.load_stats.degenerate_triangles_skipped,
         "lights": scene.lights.lights.len(),
         "mean_luminance": out.image.mean_luminance(),

@@ -1,8 +1,10 @@
 //! The renderer-independent scene description produced by the loaders.
 //!
-//! Everything is in world space (node transforms applied), metres, +Y up, as in
-//! glTF 2.0. Triangles of all primitives are flattened into one [`TriangleMesh`]
-//! with a material index per triangle.
+//! Metres, +Y up, as in glTF 2.0. A glTF mesh that one node uses is flattened
+//! into the world-space [`SceneDescription::mesh`] (node transform applied),
+//! with a material index per triangle; a mesh that several nodes use (or that
+//! `EXT_mesh_gpu_instancing` repeats) is stored once, in its own object space,
+//! in [`SceneDescription::meshes`], and placed by [`MeshInstance`]s.
 
 use glam::{Affine3A, Vec2, Vec3, Vec4};
 
@@ -130,19 +132,39 @@ pub struct Camera {
 pub struct LoadStats {
     /// Mesh primitive instances loaded (a primitive counts once per node that uses its mesh).
     pub primitives: usize,
-    /// Triangles in `TriangleMesh::indices` (after strips and fans are expanded and
-    /// degenerate triangles dropped).
+    /// Triangles in the scene, every instance counted (after strips and fans
+    /// are expanded and degenerate triangles dropped).
     pub triangles: usize,
+    /// Triangles stored: the world mesh's plus each shared mesh's once.
+    pub unique_triangles: usize,
+    /// Mesh placements by nodes that share a mesh, plus `EXT_mesh_gpu_instancing` copies.
+    pub instances: usize,
     /// Zero-area or collapsed triangles dropped.
     pub degenerate_triangles_skipped: usize,
     /// Orthographic cameras ignored (radcache renders perspective cameras).
     pub orthographic_cameras_skipped: usize,
 }
 
+/// One placement of a shared object-space mesh.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshInstance {
+    /// Index into [`SceneDescription::meshes`].
+    pub mesh: u32,
+    /// Object-to-world transform (the node's world matrix, times the
+    /// `EXT_mesh_gpu_instancing` T·R·S when present).
+    pub world_from_object: Affine3A,
+}
+
 /// What a loader returns: geometry, materials, textures, lights and cameras.
 #[derive(Clone, Debug, Default)]
 pub struct SceneDescription {
+    /// World-space triangles (meshes used once, and extra lights).
     pub mesh: TriangleMesh,
+    /// Shared meshes in their object space (indices and winding as in the
+    /// file, no transform applied).
+    pub meshes: Vec<TriangleMesh>,
+    /// Placements of [`SceneDescription::meshes`], in scene-traversal order.
+    pub instances: Vec<MeshInstance>,
     pub materials: Vec<Material>,
     pub textures: Vec<Texture>,
     pub lights: Vec<PunctualLight>,

@@ -86,6 +86,25 @@ fn hash(scene: &Scene, domain: &str, geometry: bool) -> String {
     h.words(m.uvs.iter().map(|uv| uv.to_array().map(f32::to_bits)));
     h.words(m.indices.iter().copied());
     h.words(m.material.iter().map(|&i| [i]));
+    // Shared meshes and placements (absent, and so not hashed, in scenes
+    // without instancing: their fingerprints are those of before).
+    for m in &scene.meshes {
+        if geometry {
+            h.words(m.positions.iter().map(|p| p.to_array().map(f32::to_bits)));
+            h.words(m.normals.iter().map(|n| n.to_array().map(f32::to_bits)));
+        }
+        h.words(m.uvs.iter().map(|uv| uv.to_array().map(f32::to_bits)));
+        h.words(m.indices.iter().copied());
+        h.words(m.material.iter().map(|&i| [i]));
+    }
+    for i in &scene.instances {
+        if geometry {
+            h.words(std::iter::once(
+                i.world_from_object.to_cols_array().map(f32::to_bits),
+            ));
+        }
+        h.words(std::iter::once([i.mesh]));
+    }
     for material in &scene.materials {
         h.debug("material", material);
     }

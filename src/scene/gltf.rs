@@ -75,7 +75,7 @@ use crate::color::srgb_to_linear;
 
 use super::animation::{AnimationSelection, Animations};
 use super::description::{
-    AnimationInfo, Camera, Material, PunctualLight, SceneDescription, TriangleMesh,
+    AnimationInfo, Camera, Material, MeshInstance, PunctualLight, SceneDescription, TriangleMesh,
 };
 use super::error::SceneError;
 use super::texture::{Texture, TextureRef, Wrap};
@@ -91,6 +91,9 @@ pub struct LoadOptions {
     /// Which animations apply.
     pub animation: AnimationSelection,
 }
+
+/// The one extension read from raw JSON (the gltf crate does not know it).
+const GPU_INSTANCING: &str = "EXT_mesh_gpu_instancing";
 
 /// Squared sine of the smallest angle between two triangle edges that still
 /// counts as a triangle (see the module doc: 10⁻⁷, the f32 precision of the
@@ -171,6 +174,8 @@ pub fn load_gltf(path: &Path, options: &LoadOptions) -> Result<SceneDescription,
         texture_ids: HashMap::new(),
         default_material: None,
         scene: SceneDescription::default(),
+        mesh_uses: mesh_uses(&document),
+        shared: HashMap::new(),
         animations: &animations,
         time: options.time,
     };
@@ -187,7 +192,17 @@ pub fn load_gltf(path: &Path, options: &LoadOptions) -> Result<SceneDescription,
     }
     // Meshes, lights and cameras of the scene's node hierarchy.
     loader.load_hierarchy()?;
-    loader.scene.stats.triangles = loader.scene.mesh.indices.len();
+    let scene = &mut loader.scene;
+    let world = scene.mesh.indices.len();
+    scene.stats.unique_triangles =
+        world + scene.meshes.iter().map(|m| m.indices.len()).sum::<usize>();
+    scene.stats.triangles = world
+        + scene
+            .instances
+            .iter()
+            .map(|i| scene.meshes[i.mesh as usize].indices.len())
+            .sum::<usize>();
+    scene.stats.instances = scene.instances.len();
     Ok(loader.scene)
 }
 
@@ -212,6 +227,10 @@ struct Loader<'a> {
     /// Index of the appended default material, once a primitive needs it.
     default_material: Option<u32>,
     scene: SceneDescription,
+    /// Per glTF mesh: how many nodes use it (more than one: stored once).
+    mesh_uses: Vec<usize>,
+    /// glTF mesh index → index in `scene.meshes`.
+    shared: HashMap<usize, u32>,
     /// Selected node animations, evaluated at `time`.
     animations: &'a Animations,
     time: f32,
@@ -242,8 +261,20 @@ fn parse_error(path: &Path, error: gltf::Error) -> SceneError {
 /// turned into an error naming the file (its validation indexes some arrays
 /// directly; [`check_primitive_accessors`] catches the known case first, with
 /// the field's name, and this is the backstop for the rest).
+///
+/// `EXT_mesh_gpu_instancing`, which radcache reads but the gltf crate does not
+/// know, is taken out of `extensionsRequired` before validation.
 fn parse_contained(path: &Path, bytes: &[u8]) -> Result<gltf::Gltf, SceneError> {
-    match crate::limits::contain_panic(|| gltf::Gltf::from_slice(bytes)) {
+    let parse = || -> Result<gltf::Gltf, gltf::Error> {
+        let gltf::Gltf { document, blob } = gltf::Gltf::from_slice_without_validation(bytes)?;
+        let mut json = document.into_json();
+        json.extensions_required.retain(|e| e != GPU_INSTANCING);
+        Ok(gltf::Gltf {
+            document: gltf::Document::from_json(json)?,
+            blob,
+        })
+    };
+    match crate::limits::contain_panic(parse) {
         Ok(parsed) => parsed.map_err(|error| parse_error(path, error)),
         Err(message) => Err(SceneError::Parse {
             path: path.to_path_buf(),
@@ -590,17 +621,7 @@ pub(super) fn check_accessor(
     Ok(())
 }
 
-/// The linear part of `m` and its normal matrix: cofactor · sign(det), i.e.
-/// the inverse transpose up to a positive factor (normals are normalised
-/// afterwards), defined even for singular matrices.
-fn normal_matrix(linear: Mat3) -> Mat3 {
-    let cofactor = Mat3::from_cols(
-        linear.y_axis.cross(linear.z_axis),
-        linear.z_axis.cross(linear.x_axis),
-        linear.x_axis.cross(linear.y_axis),
-    );
-    cofactor * linear.determinant().signum()
-}
+use super::normal_matrix;
 
 /// The rigid part of a world matrix: translation plus the rotation whose −Z
 /// is the matrix's −Z and whose +Y is the matrix's +Y orthonormalised
@@ -953,7 +974,26 @@ impl Loader<'_> {
             };
             let world = parent * local.map_err(node_error)?;
             if let Some(mesh) = node.mesh() {
-                self.add_mesh(&mesh, &world)?;
+                let copies =
+                    gpu_instances(&node, self.document, self.buffers).map_err(node_error)?;
+                let shared =
+                    copies.is_some() || self.mesh_uses.get(mesh.index()).copied().unwrap_or(0) > 1;
+                if shared {
+                    let index = self.shared_mesh(&mesh)?;
+                    for copy in copies.unwrap_or_else(|| vec![Affine3A::IDENTITY]) {
+                        let world_from_object = world * copy;
+                        if !world_from_object.is_finite() {
+                            return Err(node_error("instance transform is not finite".into()));
+                        }
+                        self.scene.stats.primitives += mesh.primitives().len();
+                        self.scene.instances.push(MeshInstance {
+                            mesh: index,
+                            world_from_object,
+                        });
+                    }
+                } else {
+                    self.add_mesh(&mesh, &world)?;
+                }
             }
             if let Some(camera) = node.camera() {
                 self.add_camera(&camera, &world).map_err(node_error)?;
@@ -1035,12 +1075,28 @@ impl Loader<'_> {
 
     // ---------------------------------------------------------------- meshes
 
-    /// Every primitive of a mesh instance, in world space.
+    /// Every primitive of a mesh used once, in world space.
     fn add_mesh(&mut self, mesh: &gltf::Mesh, world: &Affine3A) -> Result<(), SceneError> {
         for primitive in mesh.primitives() {
-            self.add_primitive(mesh, &primitive, world)?;
+            self.scene.stats.primitives += 1;
+            self.add_primitive(mesh, &primitive, world, None)?;
         }
         Ok(())
+    }
+
+    /// The index in `scene.meshes` of a shared mesh, read into its object
+    /// space on first use.
+    fn shared_mesh(&mut self, mesh: &gltf::Mesh) -> Result<u32, SceneError> {
+        if let Some(&index) = self.shared.get(&mesh.index()) {
+            return Ok(index);
+        }
+        let index = self.scene.meshes.len();
+        self.scene.meshes.push(TriangleMesh::default());
+        for primitive in mesh.primitives() {
+            self.add_primitive(mesh, &primitive, &Affine3A::IDENTITY, Some(index))?;
+        }
+        self.shared.insert(mesh.index(), index as u32);
+        Ok(index as u32)
     }
 
     /// The material index a primitive's triangles get (appending the default
@@ -1055,12 +1111,14 @@ impl Loader<'_> {
         })
     }
 
-    /// One primitive: read and check its attributes, build triangles, append.
+    /// One primitive: read and check its attributes, build triangles, append
+    /// to the world mesh (`shared` = `None`) or to shared mesh `shared`.
     fn add_primitive(
         &mut self,
         mesh: &gltf::Mesh,
         primitive: &gltf::Primitive,
         world: &Affine3A,
+        shared: Option<usize>,
     ) -> Result<(), SceneError> {
         let path = self.path;
         let error = |message: String| SceneError::Primitive {
@@ -1070,7 +1128,6 @@ impl Loader<'_> {
             primitive: primitive.index(),
             message,
         };
-        self.scene.stats.primitives += 1;
         if let Some(mode) = unsupported_mode_name(primitive.mode()) {
             return Err(SceneError::UnsupportedMode {
                 path: path.to_path_buf(),
@@ -1104,9 +1161,11 @@ impl Loader<'_> {
         self.scene.stats.degenerate_triangles_skipped += triangles.len() - geometry.triangles.len();
         // Append to the scene mesh.
         let material = self.material_index(primitive);
-        geometry
-            .append_to(&mut self.scene.mesh, material)
-            .map_err(error)?;
+        let target = match shared {
+            None => &mut self.scene.mesh,
+            Some(i) => &mut self.scene.meshes[i],
+        };
+        geometry.append_to(target, material).map_err(error)?;
         Ok(())
     }
 }
@@ -1235,6 +1294,158 @@ impl WorldPrimitive {
             }
         }
         Ok(())
+    }
+}
+
+/// Per glTF mesh, the number of nodes that use it.
+fn mesh_uses(document: &gltf::Document) -> Vec<usize> {
+    let mut uses = vec![0; document.meshes().len()];
+    for node in document.nodes() {
+        if let Some(count) = node.mesh().and_then(|m| uses.get_mut(m.index())) {
+            *count += 1;
+        }
+    }
+    uses
+}
+
+/// The `EXT_mesh_gpu_instancing` copies of a node, as transforms relative to
+/// the node (T·R·S of each instance; absent attributes are the identity),
+/// or `None` when the node has no such extension.
+fn gpu_instances(
+    node: &gltf::Node,
+    document: &gltf::Document,
+    buffers: &[gltf::buffer::Data],
+) -> Result<Option<Vec<Affine3A>>, String> {
+    let Some(extension) = node.extension_value(GPU_INSTANCING) else {
+        return Ok(None);
+    };
+    let document_accessor = |name: &str| -> Result<Option<gltf::Accessor>, String> {
+        match extension.get("attributes").and_then(|a| a.get(name)) {
+            None => Ok(None),
+            Some(value) => {
+                let index = value
+                    .as_u64()
+                    .ok_or_else(|| format!("{GPU_INSTANCING}: {name} is not an accessor index"))?;
+                document
+                    .accessors()
+                    .nth(index as usize)
+                    .map(Some)
+                    .ok_or_else(|| {
+                        format!("{GPU_INSTANCING}: {name} accessor {index} does not exist")
+                    })
+            }
+        }
+    };
+    let data = |buffer: gltf::Buffer| buffers.get(buffer.index()).map(|d| &d.0[..]);
+    let mut count = None;
+    let mut same_count = |name: &str, accessor: &gltf::Accessor| match count {
+        Some(n) if n != accessor.count() => Err(format!(
+            "{GPU_INSTANCING}: {name} has {} elements, another attribute {n}",
+            accessor.count()
+        )),
+        _ => {
+            count = Some(accessor.count());
+            Ok(())
+        }
+    };
+    let read3 = |name: &str, accessor: &gltf::Accessor| -> Result<Vec<Vec3>, String> {
+        check_accessor(accessor, name, &[DataType::F32], Dimensions::Vec3)?;
+        let values: Vec<Vec3> = gltf::accessor::Iter::<[f32; 3]>::new(accessor.clone(), data)
+            .into_iter()
+            .flatten()
+            .map(Vec3::from)
+            .collect();
+        complete_finite(name, accessor, values, |v: &Vec3| v.is_finite())
+    };
+    let translation = match document_accessor("TRANSLATION")? {
+        Some(a) => {
+            same_count("TRANSLATION", &a)?;
+            Some(read3("TRANSLATION", &a)?)
+        }
+        None => None,
+    };
+    let scale = match document_accessor("SCALE")? {
+        Some(a) => {
+            same_count("SCALE", &a)?;
+            Some(read3("SCALE", &a)?)
+        }
+        None => None,
+    };
+    let rotation = match document_accessor("ROTATION")? {
+        Some(a) => {
+            same_count("ROTATION", &a)?;
+            // Float, or normalised signed integers (the extension's spec; glTF §3.11 decoding).
+            check_accessor(
+                &a,
+                "ROTATION",
+                &[DataType::F32, DataType::I8, DataType::I16],
+                Dimensions::Vec4,
+            )?;
+            let values: Vec<[f32; 4]> = match a.data_type() {
+                DataType::I8 => gltf::accessor::Iter::<[i8; 4]>::new(a.clone(), data)
+                    .into_iter()
+                    .flatten()
+                    .map(|q| q.map(|c| (c as f32 / 127.0).max(-1.0)))
+                    .collect(),
+                DataType::I16 => gltf::accessor::Iter::<[i16; 4]>::new(a.clone(), data)
+                    .into_iter()
+                    .flatten()
+                    .map(|q| q.map(|c| (c as f32 / 32767.0).max(-1.0)))
+                    .collect(),
+                _ => gltf::accessor::Iter::<[f32; 4]>::new(a.clone(), data)
+                    .into_iter()
+                    .flatten()
+                    .collect(),
+            };
+            let values = values.into_iter().map(Quat::from_array).collect();
+            Some(complete_finite("ROTATION", &a, values, |q: &Quat| {
+                q.is_finite() && q.length_squared() > 0.0
+            })?)
+        }
+        None => None,
+    };
+    let Some(count) = count else {
+        return Err(format!(
+            "{GPU_INSTANCING}: no TRANSLATION, ROTATION or SCALE attribute"
+        ));
+    };
+    Ok(Some(
+        (0..count)
+            .map(|i| {
+                Affine3A::from_scale_rotation_translation(
+                    scale.as_ref().map_or(Vec3::ONE, |s| s[i]),
+                    rotation
+                        .as_ref()
+                        .map_or(Quat::IDENTITY, |r| r[i].normalize()),
+                    translation.as_ref().map_or(Vec3::ZERO, |t| t[i]),
+                )
+            })
+            .collect(),
+    ))
+}
+
+/// `values` when the reader returned every element of `accessor` and each
+/// passes `ok`, else an error naming the attribute and the element.
+fn complete_finite<T: std::fmt::Debug>(
+    name: &str,
+    accessor: &gltf::Accessor,
+    values: Vec<T>,
+    ok: impl Fn(&T) -> bool,
+) -> Result<Vec<T>, String> {
+    if values.len() != accessor.count() {
+        return Err(format!(
+            "{GPU_INSTANCING}: {name} accessor {}: read {} of {} elements",
+            accessor.index(),
+            values.len(),
+            accessor.count()
+        ));
+    }
+    match values.iter().position(|v| !ok(v)) {
+        Some(i) => Err(format!(
+            "{GPU_INSTANCING}: {name} of instance {i} is invalid ({:?})",
+            values[i]
+        )),
+        None => Ok(values),
     }
 }
 

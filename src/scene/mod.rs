@@ -16,14 +16,14 @@ pub mod toml_scene;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use glam::Vec3;
+use glam::{Affine3A, Mat3, Mat3A, Vec2, Vec3, Vec3A};
 
-use crate::accel::Accel;
+use crate::accel::{Accel, InstanceRef, MeshRef};
 use crate::color::Rgb;
 use crate::geometry::{Ray, SurfaceHit};
 use crate::math::Frame;
 use crate::scene::camera::PerspectiveCamera;
-use crate::scene::lights::{Environment, LightSet};
+use crate::scene::lights::{EmitterTriangle, Environment, LightSet};
 
 use animation::AnimationSelection;
 use description::{AnimationInfo, Camera, LoadStats, Material, SceneDescription, TriangleMesh};
@@ -56,12 +56,60 @@ pub struct SceneOptions {
     pub time: f32,
     /// Which glTF animations apply.
     pub animation: AnimationSelection,
+    /// Shared meshes: kept shared or copied.
+    pub instancing: Instancing,
+}
+
+/// Whether meshes that several nodes share stay shared (a two-level BVH,
+/// `accel.rs`) or are copied into the world mesh.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Instancing {
+    /// Copy when every placement together has at most [`FLATTEN_LIMIT`]
+    /// triangles (flat traversal is faster there: docs/results.md §3.8).
+    #[default]
+    Auto,
+    /// Keep every shared mesh shared.
+    Always,
+    /// Copy every placement into the world mesh.
+    Never,
+}
+
+/// [`Instancing::Auto`]'s bound on the triangles of all placements together.
+pub const FLATTEN_LIMIT: usize = 1 << 20;
+
+/// A placement of a shared mesh, with what shading needs of its transform.
+#[derive(Clone, Copy, Debug)]
+pub struct Instance {
+    /// Index into [`Scene::meshes`].
+    pub mesh: u32,
+    pub world_from_object: Affine3A,
+    /// Cofactor of the linear part times sign(det): normals to world space
+    /// (the inverse transpose up to a positive factor), keeping the
+    /// counter-clockwise face normal on the front side under mirroring.
+    pub normal_matrix: Mat3A,
+    /// Id of the placement's first triangle (`accel.rs` module doc).
+    pub first_triangle: u32,
+}
+
+/// What [`Scene::memory`] reports.
+#[derive(Clone, Copy, Debug)]
+pub struct SceneMemory {
+    pub geometry: usize,
+    pub bvh: usize,
+    pub textures: usize,
+    /// Triangles stored (a shared mesh once).
+    pub stored_triangles: usize,
 }
 
 /// A scene ready to render.
 pub struct Scene {
     pub path: PathBuf,
+    /// World-space triangles (ids 0..n).
     pub mesh: TriangleMesh,
+    /// Shared meshes in object space.
+    pub meshes: Vec<TriangleMesh>,
+    /// Placements of [`Scene::meshes`].
+    pub instances: Vec<Instance>,
     pub materials: Vec<Material>,
     pub textures: Vec<Texture>,
     pub cameras: Vec<Camera>,
@@ -144,7 +192,16 @@ pub fn load(
         .as_ref()
         .and_then(|r| toml_scene::add_lights(&mut desc, &r.lights));
     bind_materials(path, &mut desc, render.as_ref(), options)?;
-    if desc.mesh.indices.is_empty() {
+    if desc.stats.triangles > u32::MAX as usize {
+        return Err(SceneError::Invalid {
+            path: path.to_path_buf(),
+            message: format!(
+                "{} triangles with every instance counted: more than 2³² − 1",
+                desc.stats.triangles
+            ),
+        });
+    }
+    if desc.mesh.indices.is_empty() && desc.instances.is_empty() {
         return Err(SceneError::Invalid {
             path: path.to_path_buf(),
             message: "scene has no triangles to render".into(),
@@ -161,7 +218,7 @@ pub fn load(
         });
     }
     let environment = environment.or(toml_environment.map(Environment::Uniform));
-    let mut scene = Scene::from_description(path, desc, environment);
+    let mut scene = Scene::from_description_with(path, desc, environment, options.instancing);
     scene.default_camera = default_camera;
     Ok(scene)
 }
@@ -232,8 +289,20 @@ impl Scene {
         desc: SceneDescription,
         environment: Option<Environment>,
     ) -> Scene {
+        Scene::from_description_with(path, desc, environment, Instancing::Auto)
+    }
+
+    /// [`Scene::from_description`] with a choice of [`Instancing`].
+    pub fn from_description_with(
+        path: &Path,
+        desc: SceneDescription,
+        environment: Option<Environment>,
+        instancing: Instancing,
+    ) -> Scene {
         let SceneDescription {
-            mesh,
+            mut mesh,
+            mut meshes,
+            mut instances,
             materials,
             textures,
             lights: punctual,
@@ -241,35 +310,66 @@ impl Scene {
             stats,
             animation,
         } = desc;
-        let triangles: Vec<[Vec3; 3]> = mesh
-            .indices
+        let placed: usize = instances
             .iter()
+            .map(|i| meshes[i.mesh as usize].indices.len())
+            .sum();
+        let flatten = match instancing {
+            Instancing::Auto => placed <= FLATTEN_LIMIT,
+            Instancing::Always => false,
+            Instancing::Never => true,
+        };
+        if flatten {
+            for i in instances.drain(..) {
+                append_transformed(&mut mesh, &meshes[i.mesh as usize], &i.world_from_object);
+            }
+            meshes.clear();
+        }
+        let mut first = mesh.indices.len() as u32;
+        let instances: Vec<Instance> = instances
+            .into_iter()
             .map(|i| {
-                [
-                    mesh.positions[i[0] as usize],
-                    mesh.positions[i[1] as usize],
-                    mesh.positions[i[2] as usize],
-                ]
+                let placed = Instance {
+                    mesh: i.mesh,
+                    world_from_object: i.world_from_object,
+                    normal_matrix: Mat3A::from(normal_matrix(i.world_from_object.matrix3.into())),
+                    first_triangle: first,
+                };
+                first += meshes[i.mesh as usize].indices.len() as u32;
+                placed
             })
             .collect();
         let start = Instant::now();
-        let (accel, _) = Accel::build(&triangles);
+        let accel = build_accel(&mesh, &meshes, &instances);
         let bvh_seconds = start.elapsed().as_secs_f64();
 
-        let (lo, hi) = mesh.positions.iter().fold(
-            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-        );
+        let bounds = |m: &TriangleMesh, xf: &Affine3A| {
+            m.positions.iter().fold(
+                (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+                |(lo, hi), p| {
+                    let p = xf.transform_point3(*p);
+                    (lo.min(p), hi.max(p))
+                },
+            )
+        };
+        let (lo, hi) = instances
+            .iter()
+            .fold(bounds(&mesh, &Affine3A::IDENTITY), |(lo, hi), i| {
+                let (a, b) = bounds(&meshes[i.mesh as usize], &i.world_from_object);
+                (lo.min(a), hi.max(b))
+            });
         let (center, radius) = if lo.x <= hi.x {
             (0.5 * (lo + hi), 0.5 * (hi - lo).length())
         } else {
             (Vec3::ZERO, 1.0)
         };
 
-        let has_emitter = mesh.indices.iter().enumerate().any(|(i, _)| {
-            let m = &materials[mesh.material[i] as usize];
-            m.emissive.max_element() > 0.0
-        });
+        let emits = |m: &TriangleMesh| {
+            m.material
+                .iter()
+                .any(|&k| materials[k as usize].emissive.max_element() > 0.0)
+        };
+        let has_emitter = emits(&mesh) || instances.iter().any(|i| emits(&meshes[i.mesh as usize]));
         let default_environment = environment.is_none() && !has_emitter && punctual.is_empty();
         let environment = if default_environment {
             Some(Environment::Uniform(Rgb::splat(
@@ -278,10 +378,20 @@ impl Scene {
         } else {
             environment
         };
-        let lights = LightSet::new(&mesh, &materials, &textures, &punctual, environment, radius);
+        let emitters = emitter_triangles(&mesh, &meshes, &instances, &materials);
+        let lights = LightSet::new(
+            emitters,
+            &materials,
+            &textures,
+            &punctual,
+            environment,
+            radius,
+        );
         Scene {
             path: path.to_path_buf(),
             mesh,
+            meshes,
+            instances,
             materials,
             textures,
             cameras,
@@ -326,33 +436,121 @@ impl Scene {
         }
     }
 
+    /// Bytes held by the scene's geometry (the world mesh and the shared
+    /// meshes: positions, normals, UVs, indices, material ids; placements),
+    /// its BVHs and its textures.
+    pub fn memory(&self) -> SceneMemory {
+        let mesh_bytes = |m: &TriangleMesh| {
+            m.positions.len() * std::mem::size_of::<Vec3>()
+                + m.normals.len() * std::mem::size_of::<Vec3>()
+                + m.uvs.len() * std::mem::size_of::<Vec2>()
+                + m.indices.len() * std::mem::size_of::<[u32; 3]>()
+                + m.material.len() * std::mem::size_of::<u32>()
+        };
+        SceneMemory {
+            geometry: mesh_bytes(&self.mesh)
+                + self.meshes.iter().map(mesh_bytes).sum::<usize>()
+                + self.instances.len() * std::mem::size_of::<Instance>(),
+            bvh: self.accel.bytes(),
+            textures: self
+                .textures
+                .iter()
+                .map(|t| t.texels.len() * std::mem::size_of::<glam::Vec4>())
+                .sum(),
+            stored_triangles: self.mesh.indices.len()
+                + self.meshes.iter().map(|m| m.indices.len()).sum::<usize>(),
+        }
+    }
+
+    /// A fresh build of this scene's acceleration structure (benchmarks).
+    pub fn rebuild_accel(&self) -> Accel {
+        build_accel(&self.mesh, &self.meshes, &self.instances)
+    }
+
+    /// Total triangles, every placement counted (ids are 0..this).
+    pub fn triangle_count(&self) -> usize {
+        self.accel.len()
+    }
+
+    /// The mesh, its placement (`None`: the world mesh) and the local index
+    /// of triangle `id`.
+    #[inline]
+    fn locate(&self, id: u32, instance: u32) -> (&TriangleMesh, Option<&Instance>, usize) {
+        match self.instances.get(instance as usize) {
+            Some(i) => (
+                &self.meshes[i.mesh as usize],
+                Some(i),
+                (id - i.first_triangle) as usize,
+            ),
+            None => (&self.mesh, None, id as usize),
+        }
+    }
+
+    /// The placement that triangle `id` belongs to ([`crate::accel::WORLD`] for the world mesh).
+    fn instance_of(&self, id: u32) -> u32 {
+        if (id as usize) < self.mesh.indices.len() {
+            return crate::accel::WORLD;
+        }
+        // Placements are in increasing `first_triangle` order.
+        (self.instances.partition_point(|i| i.first_triangle <= id) - 1) as u32
+    }
+
+    /// World-space vertices of triangle `id` (counter-clockwise = front).
+    pub fn world_triangle(&self, id: u32) -> [Vec3; 3] {
+        let (mesh, inst, local) = self.locate(id, self.instance_of(id));
+        let p = mesh.indices[local].map(|k| mesh.positions[k as usize]);
+        match inst {
+            None => p,
+            Some(i) => {
+                let [a, b, c] = p.map(|v| i.world_from_object.transform_point3(v));
+                // A mirroring placement reverses the winding (gltf.rs module doc).
+                if i.normal_matrix.determinant() < 0.0 {
+                    [a, c, b]
+                } else {
+                    [a, b, c]
+                }
+            }
+        }
+    }
+
     /// Closest surface hit along `ray`.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
         let h = self.accel.intersect(ray)?;
-        let idx = self.mesh.indices[h.triangle as usize];
+        let (mesh, inst, local) = self.locate(h.triangle, h.instance);
+        let idx = mesh.indices[local];
         let (i0, i1, i2) = (idx[0] as usize, idx[1] as usize, idx[2] as usize);
         let b0 = 1.0 - h.b1 - h.b2;
-        let (p0, p1, p2) = (
-            self.mesh.positions[i0],
-            self.mesh.positions[i1],
-            self.mesh.positions[i2],
-        );
+        let (p0, p1, p2) = (mesh.positions[i0], mesh.positions[i1], mesh.positions[i2]);
         let p = p0 * b0 + p1 * h.b1 + p2 * h.b2;
-        let ng = (p1 - p0).cross(p2 - p0).normalize();
-        let ns = self.mesh.normals[i0] * b0
-            + self.mesh.normals[i1] * h.b1
-            + self.mesh.normals[i2] * h.b2;
+        let ns = mesh.normals[i0] * b0 + mesh.normals[i1] * h.b1 + mesh.normals[i2] * h.b2;
+        let uv = mesh.uvs[i0] * b0 + mesh.uvs[i1] * h.b1 + mesh.uvs[i2] * h.b2;
+        let (p, ng, ns, edge) = match inst {
+            None => {
+                let ng = (p1 - p0).cross(p2 - p0).normalize();
+                (p, ng, ns, p1 - p0)
+            }
+            // Object space to world: points by the placement, normals by its
+            // normal matrix (`Instance::normal_matrix`).
+            Some(i) => {
+                let n = Vec3::from(i.normal_matrix * Vec3A::from((p1 - p0).cross(p2 - p0)));
+                (
+                    i.world_from_object.transform_point3(p),
+                    n.normalize(),
+                    Vec3::from(i.normal_matrix * Vec3A::from(ns)),
+                    i.world_from_object.transform_vector3(p1 - p0),
+                )
+            }
+        };
         let ns = ns.try_normalize().unwrap_or(ng);
-        let uv = self.mesh.uvs[i0] * b0 + self.mesh.uvs[i1] * h.b1 + self.mesh.uvs[i2] * h.b2;
         Some(SurfaceHit {
             p,
             ng,
-            shading: Frame::from_normal_tangent(ns, p1 - p0),
+            shading: Frame::from_normal_tangent(ns, edge),
             uv,
             t: h.t,
             triangle: h.triangle,
-            material: self.mesh.material[h.triangle as usize],
+            material: mesh.material[local],
             front_face: ray.dir.dot(ng) < 0.0,
         })
     }
@@ -362,4 +560,101 @@ impl Scene {
     pub fn occluded(&self, ray: &Ray) -> bool {
         self.accel.occluded(ray)
     }
+}
+
+/// Cofactor of `linear` times sign(det): the normal matrix (the inverse
+/// transpose up to a positive factor), defined for singular matrices too.
+/// The acceleration structure over a world mesh and placements.
+fn build_accel(mesh: &TriangleMesh, meshes: &[TriangleMesh], instances: &[Instance]) -> Accel {
+    let object: Vec<MeshRef> = meshes.iter().map(mesh_ref).collect();
+    let placements: Vec<InstanceRef> = instances
+        .iter()
+        .map(|i| InstanceRef {
+            mesh: i.mesh,
+            world_from_object: i.world_from_object,
+        })
+        .collect();
+    Accel::build_instanced(mesh_ref(mesh), &object, &placements).0
+}
+
+fn mesh_ref(m: &TriangleMesh) -> MeshRef<'_> {
+    MeshRef {
+        positions: &m.positions,
+        indices: &m.indices,
+    }
+}
+
+pub(crate) fn normal_matrix(linear: Mat3) -> Mat3 {
+    let cofactor = Mat3::from_cols(
+        linear.y_axis.cross(linear.z_axis),
+        linear.z_axis.cross(linear.x_axis),
+        linear.x_axis.cross(linear.y_axis),
+    );
+    cofactor * linear.determinant().signum()
+}
+
+/// Append `object` placed by `world` to the world mesh: the computation the
+/// glTF loader does for a mesh used once (positions by `world`, normals by its
+/// normal matrix, winding reversed under mirroring).
+fn append_transformed(mesh: &mut TriangleMesh, object: &TriangleMesh, world: &Affine3A) {
+    let linear = Mat3::from(world.matrix3);
+    let normals = normal_matrix(linear);
+    let flip = linear.determinant() < 0.0;
+    let base = mesh.positions.len() as u32;
+    mesh.positions
+        .extend(object.positions.iter().map(|&p| world.transform_point3(p)));
+    mesh.normals.extend(
+        object
+            .normals
+            .iter()
+            .map(|&n| (normals * n).normalize_or_zero()),
+    );
+    mesh.uvs.extend_from_slice(&object.uvs);
+    mesh.indices.extend(object.indices.iter().map(|&[a, b, c]| {
+        let t = [base + a, base + b, base + c];
+        if flip {
+            [t[0], t[2], t[1]]
+        } else {
+            t
+        }
+    }));
+    mesh.material.extend_from_slice(&object.material);
+}
+
+/// World-space triangles whose material emits, with their ids.
+fn emitter_triangles(
+    mesh: &TriangleMesh,
+    meshes: &[TriangleMesh],
+    instances: &[Instance],
+    materials: &[Material],
+) -> Vec<EmitterTriangle> {
+    let emits = |k: u32| materials[k as usize].emissive.max_element() > 0.0;
+    let mut out = Vec::new();
+    let mut add = |m: &TriangleMesh, first: u32, place: Option<&Instance>| {
+        for (t, idx) in m.indices.iter().enumerate() {
+            if !emits(m.material[t]) {
+                continue;
+            }
+            let mut p = idx.map(|k| m.positions[k as usize]);
+            let mut uvs: [Vec2; 3] = idx.map(|k| m.uvs[k as usize]);
+            if let Some(i) = place {
+                p = p.map(|v| i.world_from_object.transform_point3(v));
+                if i.normal_matrix.determinant() < 0.0 {
+                    p.swap(1, 2);
+                    uvs.swap(1, 2);
+                }
+            }
+            out.push(EmitterTriangle {
+                triangle: first + t as u32,
+                vertices: p,
+                uvs,
+                material: m.material[t],
+            });
+        }
+    };
+    add(mesh, 0, None);
+    for i in instances {
+        add(&meshes[i.mesh as usize], i.first_triangle, Some(i));
+    }
+    out
 }

@@ -17,7 +17,7 @@ use crate::color::{luminance, Rgb};
 use crate::geometry::{spawn_ray, spawn_ray_to, Ray};
 use crate::math::sampling::sample_uniform_triangle;
 use crate::math::Distribution1D;
-use crate::scene::description::{Material, PunctualLight, TriangleMesh};
+use crate::scene::description::{Material, PunctualLight};
 use crate::scene::texture::Texture;
 
 pub use environment::Environment;
@@ -59,12 +59,23 @@ pub struct LightSample {
     pub shadow_ray: Ray,
 }
 
+/// An emissive triangle in world space, as the scene hands it to [`LightSet::new`].
+#[derive(Clone, Copy, Debug)]
+pub struct EmitterTriangle {
+    /// Triangle id (`accel.rs` module doc); ascending across the list.
+    pub triangle: u32,
+    /// Counter-clockwise = front.
+    pub vertices: [Vec3; 3],
+    pub uvs: [Vec2; 3],
+    pub material: u32,
+}
+
 /// All lights with the power-proportional selection distribution.
 pub struct LightSet {
     pub lights: Vec<Light>,
     selection: Distribution1D,
-    /// Per scene triangle: index into `lights`, or `u32::MAX` if not emissive.
-    triangle_light: Vec<u32>,
+    /// (triangle id, index into `lights`) of the emissive triangles, by id.
+    triangle_light: Vec<(u32, u32)>,
     pub environment: Option<Environment>,
 }
 
@@ -78,9 +89,9 @@ pub fn emission_at(material: &Material, textures: &[Texture], uv: Vec2) -> Rgb {
 }
 
 impl LightSet {
-    /// Collect the emissive triangles of `mesh`, the punctual lights and the environment.
+    /// Collect the emissive triangles, the punctual lights and the environment.
     pub fn new(
-        mesh: &TriangleMesh,
+        emitters: Vec<EmitterTriangle>,
         materials: &[Material],
         textures: &[Texture],
         punctual: &[PunctualLight],
@@ -89,9 +100,9 @@ impl LightSet {
     ) -> LightSet {
         let mut lights = Vec::new();
         let mut power = Vec::new();
-        let mut triangle_light = vec![u32::MAX; mesh.indices.len()];
-        for (i, idx) in mesh.indices.iter().enumerate() {
-            let material = &materials[mesh.material[i] as usize];
+        let mut triangle_light = Vec::new();
+        for e in emitters {
+            let material = &materials[e.material as usize];
             let mut radiance = material.emissive;
             if let Some(t) = &material.emissive_texture {
                 radiance *= textures[t.texture as usize].mean().truncate();
@@ -99,25 +110,25 @@ impl LightSet {
             if luminance(radiance) <= 0.0 {
                 continue;
             }
-            let v0 = mesh.positions[idx[0] as usize];
-            let e1 = mesh.positions[idx[1] as usize] - v0;
-            let e2 = mesh.positions[idx[2] as usize] - v0;
+            let v0 = e.vertices[0];
+            let e1 = e.vertices[1] - v0;
+            let e2 = e.vertices[2] - v0;
             let c = e1.cross(e2);
             let area = 0.5 * c.length();
             if area.is_nan() || area <= 0.0 {
                 continue;
             }
             let two_sided = material.double_sided;
-            triangle_light[i] = lights.len() as u32;
+            triangle_light.push((e.triangle, lights.len() as u32));
             lights.push(Light::Triangle(TriangleLight {
-                triangle: i as u32,
+                triangle: e.triangle,
                 v0,
                 e1,
                 e2,
                 n: c.normalize(),
                 area,
-                uvs: idx.map(|k| mesh.uvs[k as usize]),
-                material: mesh.material[i],
+                uvs: e.uvs,
+                material: e.material,
                 two_sided,
             }));
             // Φ = π A L per emitting side (Lambertian emitter).
@@ -176,10 +187,10 @@ impl LightSet {
     /// Light index of scene triangle `triangle`, if it is emissive.
     #[inline]
     pub fn triangle_light(&self, triangle: u32) -> Option<u32> {
-        match self.triangle_light.get(triangle as usize) {
-            Some(&i) if i != u32::MAX => Some(i),
-            _ => None,
-        }
+        self.triangle_light
+            .binary_search_by_key(&triangle, |&(t, _)| t)
+            .ok()
+            .map(|k| self.triangle_light[k].1)
     }
 
     /// Sample a light and a point or direction on it, seen from surface point `p`
