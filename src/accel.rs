@@ -206,9 +206,8 @@ impl Blas {
         if n <= PIECE_TRIANGLES {
             return Vec::new();
         }
-        let centroid = |t: &[u32; 3]| {
-            t.iter().map(|&i| mesh.positions[i as usize]).sum::<Vec3>() / 3.0
-        };
+        let centroid =
+            |t: &[u32; 3]| t.iter().map(|&i| mesh.positions[i as usize]).sum::<Vec3>() / 3.0;
         let (lo, hi) = mesh
             .indices
             .par_iter()
@@ -313,11 +312,11 @@ struct Entry {
 /// pieces of meshes above [`PIECE_TRIANGLES`] (build time is what grows there).
 const BUILD: BvhBuildParams = BvhBuildParams::medium_build();
 const BUILD_PIECE: BvhBuildParams = BvhBuildParams::fast_build();
-}
 
 /// The scene's acceleration structure.
 pub struct Accel {
-    /// The world mesh's BVH first, then one per shared mesh.
+    /// Bottom-level BVHs: the world mesh's piece(s) first, then each shared
+    /// mesh's, in mesh order.
     blas: Vec<Blas>,
     /// Top level over the world mesh and the placements, in its primitive
     /// order; `None` without placements.

@@ -55,7 +55,9 @@ pub fn run(cli: Cli) -> Result<(), Error> {
             args.options.library = location;
             validate::run(&args)
         }
-        Command::Bench(args) if args.scaling => bench_scaling::run(args.json, args.unique, args.scaling_dir.as_deref()),
+        Command::Bench(args) if args.scaling => {
+            bench_scaling::run(args.json, args.unique, args.scaling_dir.as_deref())
+        }
         Command::Bench(mut args) => {
             args.options.library = location;
             bench::run(&args)
