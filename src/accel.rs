@@ -242,7 +242,7 @@ impl Blas {
             return None;
         }
         let wt = WatertightRay::new(origin, dir);
-        let bray = obvhs::ray::Ray::new(origin.into(), dir.into(), 0.0, tmax);
+        let bray = box_ray(origin, dir, tmax);
         let mut hit = RayHit::none();
         let found = self.bvh.ray_traverse(bray, &mut hit, |r, id| {
             match wt.intersect(&self.vertices[id], r.tmax) {
@@ -266,7 +266,7 @@ impl Blas {
             return false;
         }
         let wt = WatertightRay::new(origin, dir);
-        let bray = obvhs::ray::Ray::new(origin.into(), dir.into(), 0.0, tmax);
+        let bray = box_ray(origin, dir, tmax);
         !self.bvh.ray_traverse_miss(bray, |r, id| {
             match wt.intersect(&self.vertices[id], r.tmax) {
                 Some((t, ..)) => t,
@@ -445,7 +445,7 @@ impl Accel {
             });
         };
         let mut best = None;
-        let bray = obvhs::ray::Ray::new(ray.origin.into(), ray.dir.into(), 0.0, ray.tmax);
+        let bray = box_ray(ray.origin, ray.dir, ray.tmax);
         let mut top_hit = RayHit::none();
         top.ray_traverse(bray, &mut top_hit, |r, id| {
             let e = &entries[id];
@@ -473,7 +473,7 @@ impl Accel {
         let Some((top, entries)) = &self.tlas else {
             return self.blas[0].occluded(ray.origin, ray.dir, ray.tmax);
         };
-        let bray = obvhs::ray::Ray::new(ray.origin.into(), ray.dir.into(), 0.0, ray.tmax);
+        let bray = box_ray(ray.origin, ray.dir, ray.tmax);
         !top.ray_traverse_miss(bray, |r, id| {
             let e = &entries[id];
             let (o, d) = to_object(e, ray);
@@ -505,6 +505,15 @@ impl Accel {
         });
         self.blas.iter().map(Blas::bytes).sum::<usize>() + top
     }
+}
+
+/// obvhs' ray for the box tests. A −0.0 direction component becomes +0.0:
+/// obvhs takes the slab order from `d < 0` but the reciprocal's sign from
+/// the zero's sign, so a −0.0 component (e.g. `-Vec3::Z`) missed every box
+/// the origin lies inside along that axis.
+#[inline]
+fn box_ray(origin: Vec3, dir: Vec3, tmax: f32) -> obvhs::ray::Ray {
+    obvhs::ray::Ray::new(origin.into(), Vec3A::from(dir) + Vec3A::ZERO, 0.0, tmax)
 }
 
 /// The ray in a placement's object space (unnormalised direction: same t).
@@ -584,6 +593,26 @@ mod tests {
                 assert!((ray.at(hit.t) - p).length() < 1e-3 * origin.length().max(1.0));
                 assert!(accel.occluded(&ray));
             }
+        }
+    }
+
+    /// Axis-aligned rays with −0.0 components (`-Vec3::Z`) against a flat
+    /// triangle (a zero-thickness box): found by the instancing tests.
+    #[test]
+    fn negative_zero_directions_hit() {
+        let tri = [[Vec3::ZERO, Vec3::X, Vec3::Y]];
+        let (accel, _) = Accel::build(&tri);
+        for dir in [
+            -Vec3::Z,
+            Vec3::new(-0.0, -0.0, 1.0),
+            Vec3::new(0.0, 0.0, -1.0),
+        ] {
+            let ray = Ray::new(Vec3::new(0.2, 0.2, -dir.z), dir);
+            let hit = accel
+                .intersect(&ray)
+                .unwrap_or_else(|| panic!("missed along {dir:?}"));
+            assert!((hit.t - 1.0).abs() < 1e-6);
+            assert!(accel.occluded(&ray));
         }
     }
 

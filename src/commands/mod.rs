@@ -26,7 +26,7 @@ use crate::scene::LibraryLocation;
 
 mod assemble;
 mod bench;
-mod bench_scaling;
+pub mod bench_scaling;
 mod brdf;
 mod cache;
 mod compare;

@@ -487,7 +487,7 @@ impl Scene {
     }
 
     /// The placement that triangle `id` belongs to ([`crate::accel::WORLD`] for the world mesh).
-    fn instance_of(&self, id: u32) -> u32 {
+    pub fn instance_of_triangle(&self, id: u32) -> u32 {
         if (id as usize) < self.mesh.indices.len() {
             return crate::accel::WORLD;
         }
@@ -497,7 +497,7 @@ impl Scene {
 
     /// World-space vertices of triangle `id` (counter-clockwise = front).
     pub fn world_triangle(&self, id: u32) -> [Vec3; 3] {
-        let (mesh, inst, local) = self.locate(id, self.instance_of(id));
+        let (mesh, inst, local) = self.locate(id, self.instance_of_triangle(id));
         let p = mesh.indices[local].map(|k| mesh.positions[k as usize]);
         match inst {
             None => p,
