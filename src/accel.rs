@@ -2,7 +2,7 @@
 //!
 //! Compressed wide BVHs (CWBVH; Ylitie, Karras, Laine, "Efficient Incoherent
 //! Ray Traversal on GPUs Through Compressed Wide BVHs", HPG 2017) built by
-//! obvhs' PLOC builder (parallel over rayon's pool), traversed with obvhs'
+//! obvhs' PLOC builder, traversed with obvhs'
 //! generic closures. The ray–triangle test in the callback is the watertight
 //! test of Woop, Benthin, Wald, "Watertight Ray/Triangle Intersection", JCGT
 //! 2(1), 2013 (obvhs' own Möller–Trumbore test lets rays slip through shared
@@ -199,7 +199,10 @@ impl Blas {
     /// One BVH for a mesh of at most [`PIECE_TRIANGLES`] triangles; above,
     /// BVHs over consecutive runs of the triangles in Morton order of their
     /// centroids (spatially compact pieces under a top level, built in
-    /// parallel: obvhs' reinsertion and CWBVH conversion are serial).
+    /// parallel on rayon's pool). Each BVH is built by obvhs' serial PLOC: its
+    /// `parallel` feature builds a different tree than the serial code
+    /// (docs/decisions.md "BVH build"), while pieces are fixed by the sort
+    /// (keys tie-broken by index) whatever the thread count.
     fn pieces(mesh: MeshRef) -> Vec<Vec<u32>> {
         use rayon::prelude::*;
         let n = mesh.indices.len();

@@ -227,63 +227,6 @@ fn emissive_placements_are_lights_with_their_world_area() {
     }
 }
 
-/// A glTF file (JSON and its `inst.bin` buffer) with one triangle mesh used
-/// by two nodes and by a third node through `EXT_mesh_gpu_instancing` (two copies).
-fn instancing_gltf(required: bool, rotation_count: usize) -> (String, Vec<u8>) {
-    let mut bin = Vec::new();
-    for v in [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
-        bin.extend_from_slice(&v.to_le_bytes());
-    }
-    let t_offset = bin.len();
-    for v in [0.0f32, 0.0, -5.0, 10.0, 0.0, -5.0] {
-        bin.extend_from_slice(&v.to_le_bytes());
-    }
-    let r_offset = bin.len();
-    let q = Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
-    for _ in 0..rotation_count {
-        for v in q.to_array() {
-            bin.extend_from_slice(&v.to_le_bytes());
-        }
-    }
-    let s_offset = bin.len();
-    for v in [1.0f32, 1.0, 1.0, 2.0, 3.0, 1.0] {
-        bin.extend_from_slice(&v.to_le_bytes());
-    }
-    let uri = "inst.bin";
-    let required = if required {
-        r#""extensionsRequired": ["EXT_mesh_gpu_instancing"],"#
-    } else {
-        ""
-    };
-    let json = format!(
-        r#"{{"asset": {{"version": "2.0"}}, "extensionsUsed": ["EXT_mesh_gpu_instancing"], {required}
-        "scene": 0, "scenes": [{{"nodes": [0, 1, 2]}}],
-        "nodes": [
-          {{"mesh": 0}},
-          {{"mesh": 0, "translation": [0, 0, -2], "scale": [-1, 1, 1]}},
-          {{"mesh": 0, "translation": [0, 1, 0], "extensions": {{"EXT_mesh_gpu_instancing":
-              {{"attributes": {{"TRANSLATION": 1, "ROTATION": 2, "SCALE": 3}}}}}}}}
-        ],
-        "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}}}]}}],
-        "buffers": [{{"byteLength": {len}, "uri": "{uri}"}}],
-        "bufferViews": [
-          {{"buffer": 0, "byteOffset": 0, "byteLength": 36}},
-          {{"buffer": 0, "byteOffset": {t_offset}, "byteLength": 24}},
-          {{"buffer": 0, "byteOffset": {r_offset}, "byteLength": {r_len}}},
-          {{"buffer": 0, "byteOffset": {s_offset}, "byteLength": 24}}
-        ],
-        "accessors": [
-          {{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]}},
-          {{"bufferView": 1, "componentType": 5126, "count": 2, "type": "VEC3"}},
-          {{"bufferView": 2, "componentType": 5126, "count": {rotation_count}, "type": "VEC4"}},
-          {{"bufferView": 3, "componentType": 5126, "count": 2, "type": "VEC3"}}
-        ]}}"#,
-        len = bin.len(),
-        r_len = 16 * rotation_count,
-    );
-    (json, bin)
-}
-
 fn load_text(
     name: &str,
     (text, bin): &(String, Vec<u8>),
@@ -309,7 +252,7 @@ fn gltf_shared_meshes_and_gpu_instancing_follow_the_spec() {
     for required in [false, true] {
         let scene = load_text(
             "inst.gltf",
-            &instancing_gltf(required, 2),
+            &scenes::gpu_instancing_gltf(required, 2),
             Instancing::Always,
         )
         .unwrap_or_else(|e| panic!("required = {required}: {e}"));
@@ -361,7 +304,7 @@ fn gltf_shared_meshes_and_gpu_instancing_follow_the_spec() {
         // Copied instead, the same four triangles.
         let flat = load_text(
             "inst.gltf",
-            &instancing_gltf(required, 2),
+            &scenes::gpu_instancing_gltf(required, 2),
             Instancing::Never,
         )
         .unwrap();
@@ -380,7 +323,7 @@ fn gltf_shared_meshes_and_gpu_instancing_follow_the_spec() {
 
 #[test]
 fn malformed_gpu_instancing_is_an_error_naming_the_file() {
-    let text = instancing_gltf(false, 1); // ROTATION has 1 element, the others 2
+    let text = scenes::gpu_instancing_gltf(false, 1); // ROTATION has 1 element, the others 2
     let err = match load_text("bad_inst.gltf", &text, Instancing::Auto) {
         Ok(_) => panic!("mismatched instance attribute counts loaded"),
         Err(e) => e,
@@ -389,7 +332,7 @@ fn malformed_gpu_instancing_is_an_error_naming_the_file() {
         err.contains("bad_inst.gltf") && err.contains("EXT_mesh_gpu_instancing"),
         "{err}"
     );
-    let (json, bin) = instancing_gltf(false, 2);
+    let (json, bin) = scenes::gpu_instancing_gltf(false, 2);
     let text = (json.replace(r#""ROTATION": 2"#, r#""ROTATION": 9"#), bin);
     let err = load_text("bad_inst2.gltf", &text, Instancing::Auto)
         .err()

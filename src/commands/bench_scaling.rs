@@ -160,13 +160,13 @@ pub fn write_scene(
     let (fp, ft) = quad(0.0, 2.0 * half, false);
     let floor = (
         b.vec3(&fp, true),
-        b.vec3(&vec![Vec3::Y; 4], false),
+        b.vec3(&[Vec3::Y; 4], false),
         b.indices(&ft),
     );
     let (lp, lt) = quad(3.0 * half, 0.5 * half, true);
     let light = (
         b.vec3(&lp, true),
-        b.vec3(&vec![-Vec3::Y; 4], false),
+        b.vec3(&[-Vec3::Y; 4], false),
         b.indices(&lt),
     );
     let mesh = |(p, n, i): (usize, usize, usize), material: usize| json!({"primitives": [{"attributes": {"POSITION": p, "NORMAL": n}, "indices": i, "material": material}]});

@@ -262,6 +262,16 @@ fn gltf_json_seeds() -> Vec<Seed> {
         }
     }
     seeds.push(textured_quad_seed("quad_json", "png", false));
+    // Shared meshes and EXT_mesh_gpu_instancing (required).
+    let (json, bin) = crate::support::scenes::gpu_instancing_gltf(true, 2);
+    seeds.push(Seed {
+        label: "gpu_instancing".into(),
+        files: vec![
+            ("inst.gltf".into(), json.into_bytes()),
+            ("inst.bin".into(), bin),
+        ],
+        mutated: 0,
+    });
     seeds
 }
 
