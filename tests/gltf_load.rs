@@ -152,13 +152,28 @@ fn assert_outward(scene: &SceneDescription, centre: Vec3) {
     }
 }
 
-/// Basic consistency of any loaded scene.
+/// Basic consistency of any loaded scene: the world mesh, each shared mesh,
+/// and the triangle count with every placement counted.
 fn assert_consistent(scene: &SceneDescription) {
-    let mesh = &scene.mesh;
+    let placed: usize = scene
+        .instances
+        .iter()
+        .map(|i| scene.meshes[i.mesh as usize].indices.len())
+        .sum();
+    assert_eq!(scene.stats.triangles, scene.mesh.indices.len() + placed);
+    assert_eq!(scene.stats.instances, scene.instances.len());
+    for mesh in std::iter::once(&scene.mesh).chain(&scene.meshes) {
+        assert_mesh_consistent(scene, mesh);
+    }
+}
+
+fn assert_mesh_consistent(
+    scene: &SceneDescription,
+    mesh: &radcache::scene::description::TriangleMesh,
+) {
     assert_eq!(mesh.normals.len(), mesh.positions.len());
     assert_eq!(mesh.uvs.len(), mesh.positions.len());
     assert_eq!(mesh.material.len(), mesh.indices.len());
-    assert_eq!(scene.stats.triangles, mesh.indices.len());
     assert!(mesh
         .indices
         .iter()

@@ -12,13 +12,24 @@
 //!   (see [`super::animation`]).
 //! - Khronos extensions: `KHR_lights_punctual`, `KHR_materials_emissive_strength`,
 //!   `KHR_materials_specular`, `KHR_materials_ior`, `KHR_texture_transform`
-//!   (<https://github.com/KhronosGroup/glTF/tree/main/extensions/2.0/Khronos>).
+//!   (<https://github.com/KhronosGroup/glTF/tree/main/extensions/2.0/Khronos>);
+//!   vendor extension `EXT_mesh_gpu_instancing`
+//!   (<https://github.com/KhronosGroup/glTF/tree/main/extensions/2.0/Vendor/EXT_mesh_gpu_instancing>).
 //!
 //! # Conventions
-//! - Everything is flattened into one [`TriangleMesh`] in world space: positions
-//!   by the node's world matrix, normals by its inverse transpose (then
-//!   normalised). Counter-clockwise is the front face; when a world matrix has
-//!   a negative determinant the winding is reversed so that it stays so.
+//! - A mesh that one node uses is flattened into the world-space
+//!   [`TriangleMesh`]: positions by the node's world matrix, normals by its
+//!   inverse transpose (then normalised). Counter-clockwise is the front face;
+//!   when a world matrix has a negative determinant the winding is reversed so
+//!   that it stays so.
+//! - A mesh that several nodes use, or that a node repeats through
+//!   `EXT_mesh_gpu_instancing` (TRANSLATION, ROTATION, SCALE attributes; float,
+//!   or normalised byte/short rotations; each copy's T·R·S applied before the
+//!   node's world matrix), is read once into its object space
+//!   (`SceneDescription::meshes`, degenerate triangles judged there) and placed
+//!   by one `MeshInstance` per node and copy; `extensionsRequired` may name the
+//!   extension. Whether placements stay shared is the scene's choice
+//!   ([`super::Instancing`]).
 //! - Scene: the `scene` property, else scene 0, else every root node. Nodes are
 //!   visited depth first in the order of the file; cameras keep that order.
 //! - Strips and fans become lists with the spec's winding (§3.7.2.1):
