@@ -123,10 +123,9 @@ fn shared_meshes_answer_rays_like_their_world_space_copies() {
     let (mut hits, mut differ) = (0, 0);
     for ray in &rays {
         let (a, b) = (shared.intersect(ray), copied.intersect(ray));
-        assert_eq!(
-            shared.occluded(ray),
-            copied.occluded(ray) || a.is_some() && b.is_none()
-        );
+        assert_eq!(shared.occluded(ray), copied.occluded(ray));
+        // Occlusion agrees with the closest hit.
+        assert_eq!(shared.occluded(ray), a.is_some());
         match (a, b) {
             (Some(a), Some(b)) => {
                 hits += 1;
@@ -370,4 +369,29 @@ fn the_bvh_answers_alike_whatever_the_thread_count() {
             b.map(|h| (h.triangle, h.t.to_bits()))
         );
     }
+}
+
+#[test]
+fn copying_beyond_the_limit_is_refused_before_any_allocation() {
+    // 257 placements of a 1,046,528-triangle sphere: 2.7e8 placed triangles,
+    // above `scene::MAX_FLATTENED_TRIANGLES`, from a 25 MB file.
+    let dir = support::cli::temp_dir("instancing_limit");
+    let path = radcache::commands::bench_scaling::write_scene(&dir, "many", 257, (512, 1024), 0.5)
+        .unwrap();
+    let err = match scene::load(
+        &path,
+        &SceneOptions {
+            instancing: Instancing::Never,
+            ..SceneOptions::default()
+        },
+        None,
+    ) {
+        Ok(_) => panic!("copied 2.7e8 triangles"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        err.contains("many.gltf") && err.contains("--instancing"),
+        "{err}"
+    );
+    const _: () = assert!(257 * 1_046_528 > scene::MAX_FLATTENED_TRIANGLES);
 }

@@ -77,6 +77,10 @@ pub enum Instancing {
 /// [`Instancing::Auto`]'s bound on the triangles of all placements together.
 pub const FLATTEN_LIMIT: usize = 1 << 20;
 
+/// `--instancing off` refuses to copy more placed triangles than this (≈ 16 GB
+/// of world-space copies): a small file can place a mesh millions of times.
+pub const MAX_FLATTENED_TRIANGLES: usize = 1 << 28;
+
 /// A placement of a shared mesh, with what shading needs of its transform.
 #[derive(Clone, Copy, Debug)]
 pub struct Instance {
@@ -198,6 +202,16 @@ pub fn load(
             message: format!(
                 "{} triangles with every instance counted: more than 2³² − 1",
                 desc.stats.triangles
+            ),
+        });
+    }
+    let placed = desc.stats.triangles - desc.mesh.indices.len();
+    if options.instancing == Instancing::Never && placed > MAX_FLATTENED_TRIANGLES {
+        return Err(SceneError::Invalid {
+            path: path.to_path_buf(),
+            message: format!(
+                "--instancing off would copy {placed} placed triangles into world space \
+                 (more than {MAX_FLATTENED_TRIANGLES}); use --instancing auto or on"
             ),
         });
     }
