@@ -16,7 +16,7 @@ mod support;
 use std::path::{Path, PathBuf};
 
 use glam::{Quat, Vec2, Vec3, Vec4};
-use radcache::scene::description::SceneDescription;
+use radcache::scene::description::{PunctualLight, SceneDescription};
 use radcache::scene::gltf::{load_gltf, LoadOptions};
 use radcache::scene::texture::{TextureRef, Wrap};
 use serde_json::{json, Value};
@@ -1259,4 +1259,40 @@ fn material_extensions_and_brdf_override() {
     );
     assert_eq!(m.ior, 1.33);
     assert_eq!(m.brdf_override.as_deref(), Some("rgl/paper_white"));
+}
+
+/// KHR_lights_punctual `range`: read for point and spot lights (absent = ∞);
+/// zero or negative is an error naming the light.
+#[test]
+fn light_range_is_read_and_checked() {
+    let scratch = Scratch::new("light-range");
+    let (mut json, bin) = mesh_gltf(&TRIANGLE, None, 4);
+    scratch.write("mesh.bin", &bin);
+    json["extensionsUsed"] = serde_json::json!(["KHR_lights_punctual"]);
+    json["extensions"] = serde_json::json!({"KHR_lights_punctual": {"lights": [
+        {"type": "point", "range": 2.5},
+        {"type": "spot", "range": 4.0, "spot": {}},
+        {"type": "point"}
+    ]}});
+    let nodes = json["nodes"].as_array_mut().unwrap();
+    for i in 0..3 {
+        nodes.push(serde_json::json!({"extensions": {"KHR_lights_punctual": {"light": i}}}));
+    }
+    let count = nodes.len();
+    json["scenes"] = serde_json::json!([{"nodes": (0..count).collect::<Vec<_>>()}]);
+    let path = scratch.write_json("scene.gltf", &json);
+    let scene = load_gltf(&path, &LoadOptions::default()).expect("loads");
+    let ranges: Vec<f32> = scene
+        .lights
+        .iter()
+        .map(|l| match *l {
+            PunctualLight::Point { range, .. } | PunctualLight::Spot { range, .. } => range,
+            PunctualLight::Directional { .. } => panic!("no directional light here"),
+        })
+        .collect();
+    assert_eq!(ranges, vec![2.5, 4.0, f32::INFINITY]);
+    json["extensions"]["KHR_lights_punctual"]["lights"][0]["range"] = serde_json::json!(0.0);
+    let path = scratch.write_json("zero.gltf", &json);
+    let message = load_error(&path, &LoadOptions::default());
+    assert_contains(&message, &["zero.gltf", "light 0", "range 0"]);
 }

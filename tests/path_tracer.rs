@@ -127,6 +127,7 @@ fn punctual_lights_match_inverse_square_law() {
             PunctualLight::Point {
                 position: light_pos,
                 intensity,
+                range: f32::INFINITY,
             },
             Box::new(move |p: Vec3| {
                 let d = light_pos - p;
@@ -170,6 +171,7 @@ fn punctual_lights_match_inverse_square_law() {
         intensity: Rgb::splat(4.0),
         cos_inner: 20f32.to_radians().cos(),
         cos_outer: 30f32.to_radians().cos(),
+        range: f32::INFINITY,
     };
     let (scene, s) = ground_scene(rho, vec![spot], None);
     let out = render_with(
@@ -195,6 +197,55 @@ fn punctual_lights_match_inverse_square_law() {
             }
         }
     }
+}
+
+/// A point light with KHR_lights_punctual `range` over the Lambertian plane:
+/// E = I cos θ / d² · max(min(1 − (d/range)⁴, 1), 0), the extension's
+/// recommended window, and exactly 0 beyond the range.
+#[test]
+fn point_light_range_windows_the_inverse_square_law() {
+    let rho = 0.6f32;
+    let position = Vec3::new(0.0, 2.0, 0.0);
+    let range = 3.0f32;
+    let light = PunctualLight::Point {
+        position,
+        intensity: Rgb::splat(5.0),
+        range,
+    };
+    let (scene, s) = ground_scene(rho, vec![light], None);
+    let out = render_with(
+        &scene,
+        &scene.camera(None, s.width, s.height).unwrap(),
+        &s,
+        false,
+    );
+    let (mut inside, mut beyond) = (0, 0);
+    for y in 0..s.height {
+        for x in 0..s.width {
+            let d = position - ground_point(&scene, &s, x, y);
+            let window = (1.0 - (d.length() / range).powi(4)).clamp(0.0, 1.0);
+            let got = out.image.pixels[y * s.width + x].x;
+            if window > 0.3 {
+                inside += 1;
+                let expected = 5.0 * (d.y / d.length()) / d.length_squared() * window * rho
+                    / std::f32::consts::PI;
+                // Pixel-box average against the centre value; the window's
+                // curvature adds to the second-order footprint error: 2 %.
+                assert!(
+                    (got / expected - 1.0).abs() < 0.02,
+                    "px ({x},{y}) at {:.3} m: {got} vs {expected}",
+                    d.length()
+                );
+            } else if d.length() > 1.05 * range {
+                beyond += 1;
+                assert_eq!(got, 0.0, "px ({x},{y}) beyond the range");
+            }
+        }
+    }
+    assert!(
+        inside > 50 && beyond > 50,
+        "inside {inside}, beyond {beyond}"
+    );
 }
 
 /// An equirectangular sky whose rows hold max(cos θ, 0): the irradiance on an

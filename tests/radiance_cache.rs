@@ -1088,6 +1088,7 @@ fn textured_floor_scene(
     desc.lights.push(PunctualLight::Point {
         position: Vec3::new(0.5, 2.0, 0.5),
         intensity: Rgb::splat(6.0),
+        range: f32::INFINITY,
     });
     Scene::from_description(Path::new("textured-floor"), desc, None)
 }

@@ -100,6 +100,9 @@ pub enum PunctualLight {
     Point {
         position: Vec3,
         intensity: Rgb,
+        /// KHR_lights_punctual `range` in metres (∞ when absent): the light
+        /// fades to zero there ([`crate::scene::lights::range_window`]).
+        range: f32,
     },
     /// `direction` is the unit direction the light shines toward (node −Z).
     Spot {
@@ -108,12 +111,11 @@ pub enum PunctualLight {
         intensity: Rgb,
         cos_inner: f32,
         cos_outer: f32,
+        /// As for [`PunctualLight::Point`].
+        range: f32,
     },
     /// `direction` is the unit direction the light travels (node −Z).
-    Directional {
-        direction: Vec3,
-        irradiance: Rgb,
-    },
+    Directional { direction: Vec3, irradiance: Rgb },
 }
 
 /// A perspective camera: looks down its local −Z with +Y up (glTF §3.10).

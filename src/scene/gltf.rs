@@ -47,9 +47,10 @@
 //!   rotation, scale, texCoord override) into [`TextureRef::with_transform`].
 //! - Lights: colour × intensity; position = node origin, direction = node −Z
 //!   (rotation part only). Spot cones: cos of innerConeAngle (default 0) and
-//!   outerConeAngle (default π/4). `range` is ignored: radcache's punctual
-//!   lights always fall off with the inverse square, as the extension
-//!   recommends for the unbounded case.
+//!   outerConeAngle (default π/4). `range` (point and spot) windows the
+//!   inverse square with the extension's recommended
+//!   max(min(1 − (d/range)⁴, 1), 0) (`lights::range_window`); absent, the
+//!   falloff is the inverse square alone.
 //! - Animations: nodes that a selected channel targets take their animated
 //!   T·R·S at [`LoadOptions::time`] (unanimated paths keep the node's own
 //!   values); meshes, cameras and lights follow their nodes. Other nodes keep
@@ -1061,10 +1062,22 @@ impl Loader<'_> {
                 light.index()
             ));
         }
+        // `range` must be > 0 (the extension's schema); absent means unbounded.
+        let range = match light.range() {
+            None => f32::INFINITY,
+            Some(r) if r > 0.0 && r.is_finite() => r,
+            Some(r) => {
+                return Err(format!(
+                    "light {}: range {r} is not a positive number",
+                    light.index()
+                ))
+            }
+        };
         self.scene.lights.push(match light.kind() {
             gltf::khr_lights_punctual::Kind::Point => PunctualLight::Point {
                 position,
                 intensity,
+                range,
             },
             gltf::khr_lights_punctual::Kind::Directional => PunctualLight::Directional {
                 direction,
@@ -1079,6 +1092,7 @@ impl Loader<'_> {
                 intensity,
                 cos_inner: inner_cone_angle.cos(),
                 cos_outer: outer_cone_angle.cos(),
+                range,
             },
         });
         Ok(())

@@ -198,6 +198,7 @@ pub fn add_lights(desc: &mut SceneDescription, lights: &[LightSpec]) -> Option<R
             } => desc.lights.push(PunctualLight::Point {
                 position: Vec3::from_array(position),
                 intensity: intensity.0,
+                range: f32::INFINITY,
             }),
             LightSpec::Directional {
                 direction,

@@ -144,6 +144,7 @@ pub fn occluder_scene() -> Scene {
     desc.lights.push(PunctualLight::Point {
         position: Vec3::new(0.0, 0.5, 0.0),
         intensity: Rgb::splat(4.0),
+        range: f32::INFINITY,
     });
     Scene::from_description(Path::new("occluder"), desc, None)
 }

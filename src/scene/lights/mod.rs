@@ -240,12 +240,22 @@ impl LightSet {
             Light::Punctual(PunctualLight::Point {
                 position,
                 intensity,
+                range,
             }) => {
                 let d = *position - p;
                 let dist2 = d.length_squared();
+                let window = range_window(dist2, *range);
+                if window <= 0.0 {
+                    return None;
+                }
                 Some(LightSample {
                     wi_world: d / dist2.sqrt(),
-                    radiance: *intensity / dist2,
+                    // (I / d² as before when unbounded: the same bits.)
+                    radiance: if window == 1.0 {
+                        *intensity / dist2
+                    } else {
+                        *intensity * (window / dist2)
+                    },
                     pdf: pmf,
                     is_delta: true,
                     shadow_ray: spawn_ray_to(p, ng, *position, None),
@@ -257,11 +267,13 @@ impl LightSet {
                 intensity,
                 cos_inner,
                 cos_outer,
+                range,
             }) => {
                 let d = *position - p;
                 let dist2 = d.length_squared();
                 let wi = d / dist2.sqrt();
-                let falloff = spot_falloff(-wi.dot(*direction), *cos_inner, *cos_outer);
+                let falloff = spot_falloff(-wi.dot(*direction), *cos_inner, *cos_outer)
+                    * range_window(dist2, *range);
                 if falloff <= 0.0 {
                     return None;
                 }
@@ -326,6 +338,18 @@ impl LightSet {
             None => 0.0,
         }
     }
+}
+
+/// KHR_lights_punctual range window at squared distance `dist2`: the
+/// extension's recommended max(min(1 − (d/range)⁴, 1), 0), multiplying the
+/// inverse square; exactly 1 for an unbounded light.
+#[inline]
+pub fn range_window(dist2: f32, range: f32) -> f32 {
+    if range == f32::INFINITY {
+        return 1.0;
+    }
+    let x2 = dist2 / (range * range);
+    (1.0 - x2 * x2).clamp(0.0, 1.0)
 }
 
 /// KHR_lights_punctual spot attenuation: smooth from 1 inside the inner cone to 0
