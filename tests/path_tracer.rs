@@ -112,6 +112,16 @@ fn ground_point(scene: &Scene, s: &RenderSettings, x: usize, y: usize) -> Vec3 {
     ray.at(-ray.origin.y / ray.dir.y)
 }
 
+/// Render with the scene's own camera at the settings' size.
+fn render_own_camera(scene: &Scene, s: &RenderSettings) -> radcache::render::RenderOutput {
+    render_with(
+        scene,
+        &scene.camera(None, s.width, s.height).unwrap(),
+        s,
+        false,
+    )
+}
+
 /// Point, spot and directional lights over a Lambertian plane: L = ρ/π · E with
 /// E = I cos θ / d² (point, spot inside its inner cone, 0 outside the outer
 /// cone) or E_⊥ cos θ (directional). The plane cannot see itself, so deeper
@@ -144,12 +154,7 @@ fn punctual_lights_match_inverse_square_law() {
     ];
     for (light, irradiance) in cases {
         let (scene, s) = ground_scene(rho, vec![light], None);
-        let out = render_with(
-            &scene,
-            &scene.camera(None, s.width, s.height).unwrap(),
-            &s,
-            false,
-        );
+        let out = render_own_camera(&scene, &s);
         for (x, y) in [(16, 16), (3, 5), (28, 20), (10, 30)] {
             let expected =
                 irradiance(ground_point(&scene, &s, x, y)) * (rho / std::f32::consts::PI);
@@ -174,12 +179,7 @@ fn punctual_lights_match_inverse_square_law() {
         range: f32::INFINITY,
     };
     let (scene, s) = ground_scene(rho, vec![spot], None);
-    let out = render_with(
-        &scene,
-        &scene.camera(None, s.width, s.height).unwrap(),
-        &s,
-        false,
-    );
+    let out = render_own_camera(&scene, &s);
     for y in 0..s.height {
         for x in 0..s.width {
             let p = ground_point(&scene, &s, x, y);
@@ -213,12 +213,7 @@ fn point_light_range_windows_the_inverse_square_law() {
         range,
     };
     let (scene, s) = ground_scene(rho, vec![light], None);
-    let out = render_with(
-        &scene,
-        &scene.camera(None, s.width, s.height).unwrap(),
-        &s,
-        false,
-    );
+    let out = render_own_camera(&scene, &s);
     let (mut inside, mut beyond) = (0, 0);
     for y in 0..s.height {
         for x in 0..s.width {
@@ -277,12 +272,7 @@ fn environment_map_lights_a_plane_by_its_irradiance() {
     let expected = (rho as f64 * e / std::f64::consts::PI) as f32;
     let (scene, mut s) = ground_scene(rho, vec![], Some(Environment::Map(map)));
     s.spp = 256;
-    let out = render_with(
-        &scene,
-        &scene.camera(None, s.width, s.height).unwrap(),
-        &s,
-        false,
-    );
+    let out = render_own_camera(&scene, &s);
     let mean = out.image.mean_luminance() as f32;
     // 1024 pixels × 256 spp of a smooth integrand: σ of the mean ≪ 0.1 %; 0.5 % bound.
     assert!(
