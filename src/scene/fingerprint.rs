@@ -17,6 +17,7 @@ use std::fmt::Write as _;
 use sha2::{Digest, Sha256};
 
 use super::camera::PerspectiveCamera;
+use super::description::TriangleMesh;
 use super::Scene;
 
 /// A SHA-256 that `Debug` output can be streamed into.
@@ -78,17 +79,7 @@ pub fn appearance_hash(scene: &Scene) -> String {
 
 fn hash(scene: &Scene, domain: &str, geometry: bool) -> String {
     let mut h = Hasher::new(domain);
-    let m = &scene.mesh;
-    if geometry {
-        h.words(m.positions.iter().map(|p| p.to_array().map(f32::to_bits)));
-        h.words(m.normals.iter().map(|n| n.to_array().map(f32::to_bits)));
-    }
-    h.words(m.uvs.iter().map(|uv| uv.to_array().map(f32::to_bits)));
-    h.words(m.indices.iter().copied());
-    h.words(m.material.iter().map(|&i| [i]));
-    // Shared meshes and placements (absent, and so not hashed, in scenes
-    // without instancing: their fingerprints are those of before).
-    for m in &scene.meshes {
+    let mut mesh = |m: &TriangleMesh| {
         if geometry {
             h.words(m.positions.iter().map(|p| p.to_array().map(f32::to_bits)));
             h.words(m.normals.iter().map(|n| n.to_array().map(f32::to_bits)));
@@ -96,7 +87,11 @@ fn hash(scene: &Scene, domain: &str, geometry: bool) -> String {
         h.words(m.uvs.iter().map(|uv| uv.to_array().map(f32::to_bits)));
         h.words(m.indices.iter().copied());
         h.words(m.material.iter().map(|&i| [i]));
-    }
+    };
+    mesh(&scene.mesh);
+    // Shared meshes and placements (absent, and so not hashed, in scenes
+    // without instancing: their fingerprints are those of before).
+    scene.meshes.iter().for_each(&mut mesh);
     for i in &scene.instances {
         if geometry {
             h.words(std::iter::once(
