@@ -65,7 +65,8 @@ pub struct SceneOptions {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Instancing {
     /// Copy when every placement together has at most [`FLATTEN_LIMIT`]
-    /// triangles (flat traversal is faster there: docs/results.md §3.8).
+    /// triangles (one level traces as fast there, and the copies are small:
+    /// docs/results.md §3.8).
     #[default]
     Auto,
     /// Keep every shared mesh shared.
@@ -205,7 +206,7 @@ pub fn load(
             ),
         });
     }
-    let placed = desc.stats.triangles - desc.mesh.indices.len();
+    let placed = desc.stats.triangles.saturating_sub(desc.mesh.indices.len());
     if options.instancing == Instancing::Never && placed > MAX_FLATTENED_TRIANGLES {
         return Err(SceneError::Invalid {
             path: path.to_path_buf(),
