@@ -226,6 +226,20 @@ fn emissive_placements_are_lights_with_their_world_area() {
     }
 }
 
+/// Every triangle of `scene` at the hand-computed world vertices (f32
+/// transforms of coordinates ≤ 10: a few ulps, 1e-5).
+fn assert_world_triangles(scene: &Scene, expect: &[[Vec3; 3]], label: &str) {
+    for (id, want) in expect.iter().enumerate() {
+        let got = scene.world_triangle(id as u32);
+        for k in 0..3 {
+            assert!(
+                got[k].abs_diff_eq(want[k], 1e-5),
+                "{label} triangle {id}: {got:?}, want {want:?}"
+            );
+        }
+    }
+}
+
 fn load_text(
     name: &str,
     (text, bin): &(String, Vec<u8>),
@@ -282,15 +296,7 @@ fn gltf_shared_meshes_and_gpu_instancing_follow_the_spec() {
                 Vec3::new(7.0, 1.0, -5.0),
             ],
         ];
-        for (id, want) in expect.iter().enumerate() {
-            let got = scene.world_triangle(id as u32);
-            for k in 0..3 {
-                assert!(
-                    got[k].abs_diff_eq(want[k], 1e-5),
-                    "triangle {id}: {got:?}, want {want:?}"
-                );
-            }
-        }
+        assert_world_triangles(&scene, &expect, "shared");
         // A ray down −Z through the mirrored copy sees its front (CCW from +Z after mirroring).
         let hit = scene
             .intersect(&Ray::new(Vec3::new(-0.2, 0.2, 1.0), -Vec3::Z))
@@ -308,15 +314,7 @@ fn gltf_shared_meshes_and_gpu_instancing_follow_the_spec() {
         )
         .unwrap();
         assert!(flat.instances.is_empty());
-        for (id, want) in expect.iter().enumerate() {
-            let got = flat.world_triangle(id as u32);
-            for k in 0..3 {
-                assert!(
-                    got[k].abs_diff_eq(want[k], 1e-5),
-                    "flattened triangle {id}: {got:?}"
-                );
-            }
-        }
+        assert_world_triangles(&flat, &expect, "flattened");
     }
 }
 
