@@ -24,7 +24,7 @@
 
 use std::time::Duration;
 
-use glam::{Affine3A, Vec3, Vec3A};
+use glam::{Affine3A, UVec2, Vec3, Vec3A};
 use obvhs::{cwbvh::CwBvh, ray::RayHit, triangle::Triangle, BvhBuildParams};
 
 use crate::geometry::Ray;
@@ -87,7 +87,7 @@ impl WatertightRay {
     }
 
     /// Returns (t, b0, b1, b2) for a hit with 0 < t < tmax.
-    #[inline]
+    #[inline(always)]
     fn intersect(&self, v: &[Vec3A; 3], tmax: f32) -> Option<(f32, f32, f32, f32)> {
         let (kx, ky, kz) = (self.kx, self.ky, self.kz);
         let a = v[0] - self.origin;
@@ -239,43 +239,63 @@ impl Blas {
     }
 
     /// Closest hit with 0 < t < tmax: (t, b1, b2, caller's triangle index).
-    #[inline]
+    #[inline(always)]
     fn closest(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<(f32, f32, f32, u32)> {
         if self.vertices.is_empty() {
             return None;
         }
         let wt = WatertightRay::new(origin, dir);
-        let bray = box_ray(origin, dir, tmax);
-        let mut hit = RayHit::none();
-        let found = self.bvh.ray_traverse(bray, &mut hit, |r, id| {
-            match wt.intersect(&self.vertices[id], r.tmax) {
-                Some((t, ..)) => t,
-                None => f32::INFINITY,
+        let mut ray = box_ray(origin, dir, tmax);
+        let mut state = self.bvh.new_traversal(ray.direction);
+        let mut node;
+        let mut best = None;
+        // obvhs' own closest-hit loop, with the winner's barycentrics kept
+        // (its `ray_traverse` returns t alone).
+        obvhs::traverse!(
+            self.bvh,
+            node,
+            state,
+            node.intersect_ray(&ray, state.oct_inv4),
+            {
+                let id = state.primitive_id as usize;
+                if let Some((t, _, b1, b2)) = wt.intersect(&self.vertices[id], ray.tmax) {
+                    ray.tmax = t;
+                    best = Some((t, b1, b2, id));
+                }
             }
-        });
-        if !found {
-            return None;
-        }
-        let id = hit.primitive_id as usize;
-        // Recompute barycentrics of the winner only.
-        let (t, _, b1, b2) = wt.intersect(&self.vertices[id], tmax)?;
-        Some((t, b1, b2, self.bvh.primitive_indices[id]))
+        );
+        best.map(|(t, b1, b2, id)| (t, b1, b2, self.bvh.primitive_indices[id]))
     }
 
     /// True if anything lies along the ray with 0 < t < tmax.
-    #[inline]
+    #[inline(always)]
     fn occluded(&self, origin: Vec3, dir: Vec3, tmax: f32) -> bool {
         if self.vertices.is_empty() {
             return false;
         }
         let wt = WatertightRay::new(origin, dir);
-        let bray = box_ray(origin, dir, tmax);
-        !self.bvh.ray_traverse_miss(bray, |r, id| {
-            match wt.intersect(&self.vertices[id], r.tmax) {
-                Some((t, ..)) => t,
-                None => f32::INFINITY,
-            }
-        })
+        let ray = box_ray(origin, dir, tmax);
+        let mut state = self.bvh.new_traversal(ray.direction);
+        let mut node;
+        let mut hit = false;
+        'traversal: {
+            obvhs::traverse!(
+                self.bvh,
+                node,
+                state,
+                node.intersect_ray(&ray, state.oct_inv4),
+                {
+                    if wt
+                        .intersect(&self.vertices[state.primitive_id as usize], tmax)
+                        .is_some()
+                    {
+                        hit = true;
+                        break 'traversal;
+                    }
+                }
+            );
+        }
+        hit
     }
 
     fn bytes(&self) -> usize {
@@ -437,6 +457,17 @@ impl Accel {
     /// Closest hit along `ray` with 0 < t < ray.tmax.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<TriangleHit> {
+        intersect_for_cpu(self, ray)
+    }
+
+    /// True if anything lies along `ray` with 0 < t < ray.tmax.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        occluded_for_cpu(self, ray)
+    }
+
+    #[inline(always)]
+    fn intersect_impl(&self, ray: &Ray) -> Option<TriangleHit> {
         let Some((top, entries)) = &self.tlas else {
             let (t, b1, b2, triangle) = self.blas[0].closest(ray.origin, ray.dir, ray.tmax)?;
             return Some(TriangleHit {
@@ -470,9 +501,8 @@ impl Accel {
         best
     }
 
-    /// True if anything lies along `ray` with 0 < t < ray.tmax.
-    #[inline]
-    pub fn occluded(&self, ray: &Ray) -> bool {
+    #[inline(always)]
+    fn occluded_impl(&self, ray: &Ray) -> bool {
         let Some((top, entries)) = &self.tlas else {
             return self.blas[0].occluded(ray.origin, ray.dir, ray.tmax);
         };
@@ -508,6 +538,23 @@ impl Accel {
         });
         self.blas.iter().map(Blas::bytes).sum::<usize>() + top
     }
+}
+
+/// [`Accel::intersect`] compiled for the baseline CPU and for x86-64 with
+/// AVX2 and FMA, chosen once at run time (the `multiversion` crate): the
+/// traversal, obvhs' node test and the triangle test are inlined into each
+/// copy, so a binary built for any x86-64 uses the wider instructions where
+/// the CPU has them. The arithmetic is the same IEEE operations in both
+/// (no contraction into FMA), so images do not depend on the CPU.
+#[multiversion::multiversion(targets("x86_64+avx2+fma+bmi1+bmi2+lzcnt+popcnt"))]
+fn intersect_for_cpu(accel: &Accel, ray: &Ray) -> Option<TriangleHit> {
+    accel.intersect_impl(ray)
+}
+
+/// [`Accel::occluded`], multiversioned like [`intersect_for_cpu`].
+#[multiversion::multiversion(targets("x86_64+avx2+fma+bmi1+bmi2+lzcnt+popcnt"))]
+fn occluded_for_cpu(accel: &Accel, ray: &Ray) -> bool {
+    accel.occluded_impl(ray)
 }
 
 /// obvhs' ray for the box tests. A −0.0 direction component becomes +0.0:

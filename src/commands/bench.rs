@@ -2,8 +2,9 @@
 //! scene (default: the glossy Cornell box), reported as medians over runs.
 //!
 //! - BVH build seconds.
-//! - Primary-plus-bounce rays/s: one camera ray per pixel and, from each hit, one
-//!   cosine-distributed bounce ray (closest hit), all threads.
+//! - The ray kernel's rays/s on fixed ray sets ([`RaySets`]): closest hit
+//!   (camera and first-bounce rays) and shadow rays separately, on one thread
+//!   (per core) and on all.
 //! - Path samples/s: a full render with `--integrator` (default `path`) at the
 //!   given spp and max depth (pixels × spp / render seconds), the figure
 //!   Mitsuba's `render_mitsuba.py` reports as samples_per_s.
@@ -18,10 +19,13 @@ use serde_json::json;
 use super::prepare::prepare;
 use crate::cli::BenchArgs;
 use crate::error::Error;
-use crate::geometry::spawn_ray;
+use crate::geometry::{spawn_ray, Ray};
 use crate::integrators::render_with;
 use crate::math::sampling::sample_cosine_hemisphere;
 use crate::math::Sampler;
+use crate::scene::camera::PerspectiveCamera;
+use crate::scene::Scene;
+use crate::settings::RenderSettings;
 
 /// The repository's default scene (`docs/results.md`, "Scenes and
 /// references"): `scenes/cbox_glossy/cbox.gltf` under the current folder,
@@ -61,44 +65,34 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
             .collect(),
     );
 
-    // Primary + one bounce ray per pixel.
+    // The ray kernel on fixed ray sets (closest hit, shadow), per core and
+    // on all threads.
     let (w, h) = (settings.width, settings.height);
-    let mut ray_rates = Vec::new();
-    for run in 0..runs {
-        let t = Instant::now();
-        let rays: u64 = pool.install(|| {
-            (0..h)
-                .into_par_iter()
-                .map(|y| {
-                    let mut n = 0u64;
-                    for x in 0..w {
-                        let mut s =
-                            Sampler::new(settings.seed + run as u64, 7, (y * w + x) as u32, 0);
-                        let ray = camera.generate_ray(Vec2::new(x as f32, y as f32) + s.next_2d());
-                        n += 1;
-                        if let Some(hit) = scene.intersect(&ray) {
-                            let d = hit
-                                .shading
-                                .from_local(sample_cosine_hemisphere(s.next_2d()));
-                            let bounce = spawn_ray(
-                                hit.p,
-                                hit.ng,
-                                if d.dot(hit.ng) * ray.dir.dot(hit.ng) > 0.0 {
-                                    -d
-                                } else {
-                                    d
-                                },
-                            );
-                            n += 1;
-                            std::hint::black_box(scene.intersect(&bounce));
+    let sets = RaySets::new(scene, camera, settings);
+    let rate = |threads: usize, rays: &[Ray], shadow: bool| -> Result<f64, Error> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| Error::Usage(format!("cannot start worker threads: {e}")))?;
+        Ok(median(
+            (0..runs)
+                .map(|_| {
+                    pool.install(|| {
+                        if shadow {
+                            rays_per_second(rays, |r| scene.occluded(r))
+                        } else {
+                            rays_per_second(rays, |r| scene.accel.intersect(r).is_some())
                         }
-                    }
-                    n
+                    })
                 })
-                .sum()
-        });
-        ray_rates.push(rays as f64 / t.elapsed().as_secs_f64());
-    }
+                .collect(),
+        ))
+    };
+    let threads = pool.current_num_threads();
+    let closest_core = rate(1, &sets.closest, false)?;
+    let closest_all = rate(threads, &sets.closest, false)?;
+    let shadow_core = rate(1, &sets.shadow, true)?;
+    let shadow_all = rate(threads, &sets.shadow, true)?;
 
     // Full path tracer.
     let mut path_rates = Vec::new();
@@ -117,7 +111,12 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
         "threads": pool.current_num_threads(),
         "triangles": scene.triangle_count(),
         "bvh_build_seconds": bvh_seconds,
-        "primary_bounce_rays_per_second": median(ray_rates),
+        "closest_rays": sets.closest.len(),
+        "shadow_rays": sets.shadow.len(),
+        "closest_rays_per_second": closest_all,
+        "closest_rays_per_second_per_core": closest_core,
+        "shadow_rays_per_second": shadow_all,
+        "shadow_rays_per_second_per_core": shadow_core,
         "path_samples_per_second": median(path_rates),
         "path_render_seconds": median(path_seconds),
         "runs": runs,
@@ -126,14 +125,17 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
         println!("{result}");
     } else {
         println!(
-            "{}: {} triangles, {}x{}, {} threads\n  BVH build              {:8.3} ms\n  primary+bounce rays/s  {:8.3} M\n  path samples/s         {:8.3} M  ({} spp, max depth {}, {:.2} s)",
+            "{}: {} triangles, {}x{}, {} threads\n  BVH build              {:8.3} ms\n  closest-hit rays/s     {:8.3} M  ({:.3} M per core)\n  shadow rays/s          {:8.3} M  ({:.3} M per core)\n  path samples/s         {:8.3} M  ({} spp, max depth {}, {:.2} s)",
             scene_path.display(),
             result["triangles"],
             w,
             h,
             result["threads"],
             bvh_seconds * 1e3,
-            result["primary_bounce_rays_per_second"].as_f64().unwrap_or(0.0) * 1e-6,
+            closest_all * 1e-6,
+            closest_core * 1e-6,
+            shadow_all * 1e-6,
+            shadow_core * 1e-6,
             result["path_samples_per_second"].as_f64().unwrap_or(0.0) * 1e-6,
             settings.spp,
             settings.max_depth,
@@ -141,4 +143,87 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
         );
     }
     Ok(())
+}
+
+/// The kernel benchmark's rays, generated once: per pixel a jittered camera
+/// ray and, from its hit, a cosine-distributed bounce ray (`closest`, the
+/// rays of a path's first two segments), and from every camera-ray hit a
+/// shadow ray to a sampled light point (`shadow`, next-event estimation's
+/// rays). Embree's `rtcIntersect1` / `rtcOccluded1` figures are for rays
+/// like these.
+struct RaySets {
+    closest: Vec<Ray>,
+    shadow: Vec<Ray>,
+}
+
+impl RaySets {
+    fn new(scene: &Scene, camera: &PerspectiveCamera, settings: &RenderSettings) -> RaySets {
+        let (w, h) = (settings.width, settings.height);
+        let per_pixel: Vec<(Ray, Option<Ray>, Option<Ray>)> = (0..(w * h) as u32)
+            .into_par_iter()
+            .map(|i| {
+                let mut s = Sampler::new(settings.seed, 7, i, 0);
+                let px = Vec2::new((i % w as u32) as f32, (i / w as u32) as f32);
+                let ray = camera.generate_ray(px + s.next_2d());
+                let Some(hit) = scene.intersect(&ray) else {
+                    return (ray, None, None);
+                };
+                let (u_bounce, u_light) = (s.next_2d(), s.next_4d());
+                let d = hit.shading.from_local(sample_cosine_hemisphere(u_bounce));
+                let toward = if d.dot(hit.ng) * ray.dir.dot(hit.ng) > 0.0 {
+                    -d
+                } else {
+                    d
+                };
+                let bounce = spawn_ray(hit.p, hit.ng, toward);
+                let ng = if ray.dir.dot(hit.ng) > 0.0 {
+                    -hit.ng
+                } else {
+                    hit.ng
+                };
+                let shadow = scene
+                    .lights
+                    .sample(
+                        hit.p,
+                        ng,
+                        &scene.materials,
+                        &scene.textures,
+                        u_light[2],
+                        Vec2::new(u_light[0], u_light[1]),
+                    )
+                    .map(|ls| ls.shadow_ray);
+                (ray, Some(bounce), shadow)
+            })
+            .collect();
+        let mut sets = RaySets {
+            closest: Vec::with_capacity(2 * per_pixel.len()),
+            shadow: Vec::with_capacity(per_pixel.len()),
+        };
+        for (camera_ray, bounce, shadow) in per_pixel {
+            sets.closest.push(camera_ray);
+            sets.closest.extend(bounce);
+            sets.shadow.extend(shadow);
+        }
+        sets
+    }
+}
+
+/// Rays per second of `trace` over `rays` on the current pool, repeating
+/// the set until at least 0.3 s have passed (one pass of a 256² set takes
+/// tens of milliseconds, too short to time against thread start-up).
+fn rays_per_second<F: Fn(&Ray) -> bool + Sync>(rays: &[Ray], trace: F) -> f64 {
+    if rays.is_empty() {
+        return 0.0;
+    }
+    let t = Instant::now();
+    let mut traced = 0usize;
+    while traced == 0 || t.elapsed().as_secs_f64() < 0.3 {
+        let hits = rays
+            .par_chunks(1024)
+            .map(|c| c.iter().filter(|r| trace(r)).count())
+            .sum::<usize>();
+        std::hint::black_box(hits);
+        traced += rays.len();
+    }
+    traced as f64 / t.elapsed().as_secs_f64()
 }
