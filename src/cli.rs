@@ -450,6 +450,18 @@ pub struct BenchArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// Instead: radcache (`render` in a child process, whole process timed)
+    /// and Mitsuba 3 (`render_mitsuba.py` of the reference tools) on the same
+    /// scene side by side, and the ratio of their samples per second. XML is
+    /// the scene's Mitsuba twin (default: the reference's for the default
+    /// scene); `commands/bench_mitsuba.rs`.
+    #[arg(long, value_name = "XML", num_args = 0..=1)]
+    pub against_mitsuba: Option<Option<PathBuf>>,
+    /// Also write the kernel benchmark's rays and the world-space triangles to
+    /// DIR as raw little-endian f32 (`benches/embree/` traces the same rays
+    /// with Embree).
+    #[arg(long, value_name = "DIR")]
+    pub dump_rays: Option<PathBuf>,
     /// Instead: the large-scene table (generated instanced sphere grids, each
     /// rendered in a child process; `commands/bench_scaling.rs`).
     #[arg(long)]

@@ -30,7 +30,7 @@ use crate::settings::RenderSettings;
 /// The repository's default scene (`docs/results.md`, "Scenes and
 /// references"): `scenes/cbox_glossy/cbox.gltf` under the current folder,
 /// else under the crate's.
-fn default_scene_path() -> PathBuf {
+pub(super) fn default_scene_path() -> PathBuf {
     let local = PathBuf::from("scenes/cbox_glossy/cbox.gltf");
     if local.exists() {
         return local;
@@ -69,6 +69,9 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
     // on all threads.
     let (w, h) = (settings.width, settings.height);
     let sets = RaySets::new(scene, camera, settings);
+    if let Some(dir) = &args.dump_rays {
+        sets.dump(scene, dir)?;
+    }
     let rate = |threads: usize, rays: &[Ray], shadow: bool| -> Result<f64, Error> {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -205,6 +208,41 @@ impl RaySets {
             sets.shadow.extend(shadow);
         }
         sets
+    }
+}
+
+impl RaySets {
+    /// `triangles.f32` (9 floats per world-space triangle), `closest.f32`
+    /// and `shadow.f32` (origin, direction, tmax: 7 floats per ray), raw
+    /// little-endian.
+    fn dump(&self, scene: &Scene, dir: &std::path::Path) -> Result<(), Error> {
+        let write = |name: &str, floats: Vec<f32>| -> Result<(), Error> {
+            let path = dir.join(name);
+            let bytes: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
+            std::fs::write(&path, bytes).map_err(|e| Error::File {
+                path: path.clone(),
+                message: e.to_string(),
+            })
+        };
+        std::fs::create_dir_all(dir).map_err(|e| Error::File {
+            path: dir.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let triangles = (0..scene.triangle_count() as u32)
+            .flat_map(|t| scene.world_triangle(t))
+            .flat_map(|v| v.to_array())
+            .collect();
+        write("triangles.f32", triangles)?;
+        let rays = |set: &[Ray]| {
+            set.iter()
+                .flat_map(|r| {
+                    let (o, d) = (r.origin, r.dir);
+                    [o.x, o.y, o.z, d.x, d.y, d.z, r.tmax]
+                })
+                .collect()
+        };
+        write("closest.f32", rays(&self.closest))?;
+        write("shadow.f32", rays(&self.shadow))
     }
 }
 

@@ -26,6 +26,7 @@ use crate::scene::LibraryLocation;
 
 mod assemble;
 mod bench;
+mod bench_mitsuba;
 pub mod bench_scaling;
 mod brdf;
 mod cache;
@@ -57,6 +58,11 @@ pub fn run(cli: Cli) -> Result<(), Error> {
         }
         Command::Bench(args) if args.scaling => {
             bench_scaling::run(args.json, args.unique, args.scaling_dir.as_deref())
+        }
+        Command::Bench(args) if args.against_mitsuba.is_some() => {
+            let scene = args.scene.clone().unwrap_or_else(bench::default_scene_path);
+            let xml = args.against_mitsuba.clone().flatten();
+            bench_mitsuba::run(&args, &scene, xml.as_deref())
         }
         Command::Bench(mut args) => {
             args.options.library = location;
