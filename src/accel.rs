@@ -41,22 +41,24 @@ pub struct TriangleHit {
     pub b2: f32,
 }
 
-/// Per-ray constants of the watertight test (Woop et al. 2013, §3).
+/// Per-ray constants of the watertight test (Woop et al. 2013, §3) for the
+/// axis permutation (KX, KY, KZ): KZ the dominant axis of the direction, and
+/// (KX, KY) the next two cyclically, swapped when dir[KZ] < 0 to keep the
+/// winding. The permutation is a type parameter so the test reads fixed
+/// lanes ([`with_watertight`] picks one of the six per ray).
 #[derive(Clone, Copy)]
-struct WatertightRay {
+struct WatertightRay<const KX: usize, const KY: usize, const KZ: usize> {
     origin: Vec3A,
-    kx: usize,
-    ky: usize,
-    kz: usize,
     sx: f32,
     sy: f32,
     sz: f32,
 }
 
-impl WatertightRay {
-    #[inline]
-    fn new(origin: Vec3, dir: Vec3) -> WatertightRay {
-        let origin = Vec3A::from(origin);
+/// Run `$body` with `$wt` bound to the [`WatertightRay`] of the ray
+/// (`$origin`, `$dir`), its axis permutation fixed at compile time.
+macro_rules! with_watertight {
+    ($origin:expr, $dir:expr, |$wt:ident| $body:expr) => {{
+        let (origin, dir): (Vec3, Vec3) = ($origin, $dir);
         let a = dir.abs();
         let kz = if a.x > a.y {
             if a.x > a.z {
@@ -69,27 +71,50 @@ impl WatertightRay {
         } else {
             2
         };
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
-        // Swap to preserve winding direction of the triangles.
-        if dir[kz] < 0.0 {
-            std::mem::swap(&mut kx, &mut ky);
+        match (kz, dir[kz] < 0.0) {
+            (0, false) => {
+                let $wt = WatertightRay::<1, 2, 0>::new(origin, dir);
+                $body
+            }
+            (0, true) => {
+                let $wt = WatertightRay::<2, 1, 0>::new(origin, dir);
+                $body
+            }
+            (1, false) => {
+                let $wt = WatertightRay::<2, 0, 1>::new(origin, dir);
+                $body
+            }
+            (1, true) => {
+                let $wt = WatertightRay::<0, 2, 1>::new(origin, dir);
+                $body
+            }
+            (_, false) => {
+                let $wt = WatertightRay::<0, 1, 2>::new(origin, dir);
+                $body
+            }
+            (_, true) => {
+                let $wt = WatertightRay::<1, 0, 2>::new(origin, dir);
+                $body
+            }
         }
+    }};
+}
+
+impl<const KX: usize, const KY: usize, const KZ: usize> WatertightRay<KX, KY, KZ> {
+    #[inline(always)]
+    fn new(origin: Vec3, dir: Vec3) -> Self {
         WatertightRay {
-            origin,
-            kx,
-            ky,
-            kz,
-            sx: dir[kx] / dir[kz],
-            sy: dir[ky] / dir[kz],
-            sz: 1.0 / dir[kz],
+            origin: Vec3A::from(origin),
+            sx: dir[KX] / dir[KZ],
+            sy: dir[KY] / dir[KZ],
+            sz: 1.0 / dir[KZ],
         }
     }
 
     /// Returns (t, b0, b1, b2) for a hit with 0 < t < tmax.
     #[inline(always)]
     fn intersect(&self, v: &[Vec3A; 3], tmax: f32) -> Option<(f32, f32, f32, f32)> {
-        let (kx, ky, kz) = (self.kx, self.ky, self.kz);
+        let (kx, ky, kz) = (KX, KY, KZ);
         let a = v[0] - self.origin;
         let b = v[1] - self.origin;
         let c = v[2] - self.origin;
@@ -244,26 +269,27 @@ impl Blas {
         if self.vertices.is_empty() {
             return None;
         }
-        let wt = WatertightRay::new(origin, dir);
-        let mut ray = box_ray(origin, dir, tmax);
-        let mut state = self.bvh.new_traversal(ray.direction);
-        let mut node;
         let mut best = None;
         // obvhs' own closest-hit loop, with the winner's barycentrics kept
         // (its `ray_traverse` returns t alone).
-        obvhs::traverse!(
-            self.bvh,
-            node,
-            state,
-            node.intersect_ray(&ray, state.oct_inv4),
-            {
-                let id = state.primitive_id as usize;
-                if let Some((t, _, b1, b2)) = wt.intersect(&self.vertices[id], ray.tmax) {
-                    ray.tmax = t;
-                    best = Some((t, b1, b2, id));
+        with_watertight!(origin, dir, |wt| {
+            let mut ray = box_ray(origin, dir, tmax);
+            let mut state = self.bvh.new_traversal(ray.direction);
+            let mut node;
+            obvhs::traverse!(
+                self.bvh,
+                node,
+                state,
+                node.intersect_ray(&ray, state.oct_inv4),
+                {
+                    let id = state.primitive_id as usize;
+                    if let Some((t, _, b1, b2)) = wt.intersect(&self.vertices[id], ray.tmax) {
+                        ray.tmax = t;
+                        best = Some((t, b1, b2, id));
+                    }
                 }
-            }
-        );
+            );
+        });
         best.map(|(t, b1, b2, id)| (t, b1, b2, self.bvh.primitive_indices[id]))
     }
 
@@ -273,28 +299,29 @@ impl Blas {
         if self.vertices.is_empty() {
             return false;
         }
-        let wt = WatertightRay::new(origin, dir);
-        let ray = box_ray(origin, dir, tmax);
-        let mut state = self.bvh.new_traversal(ray.direction);
-        let mut node;
         let mut hit = false;
-        'traversal: {
-            obvhs::traverse!(
-                self.bvh,
-                node,
-                state,
-                node.intersect_ray(&ray, state.oct_inv4),
-                {
-                    if wt
-                        .intersect(&self.vertices[state.primitive_id as usize], tmax)
-                        .is_some()
+        with_watertight!(origin, dir, |wt| {
+            let ray = box_ray(origin, dir, tmax);
+            let mut state = self.bvh.new_traversal(ray.direction);
+            let mut node;
+            'traversal: {
+                obvhs::traverse!(
+                    self.bvh,
+                    node,
+                    state,
+                    node.intersect_ray(&ray, state.oct_inv4),
                     {
-                        hit = true;
-                        break 'traversal;
+                        if wt
+                            .intersect(&self.vertices[state.primitive_id as usize], tmax)
+                            .is_some()
+                        {
+                            hit = true;
+                            break 'traversal;
+                        }
                     }
-                }
-            );
-        }
+                );
+            }
+        });
         hit
     }
 
@@ -626,10 +653,13 @@ mod tests {
                 let s = i as f32 / n as f32;
                 let p = Vec3::new(s, s, 0.0);
                 let dir = (p - origin).normalize();
-                let wt = WatertightRay::new(origin, dir);
                 let hits = q
                     .iter()
-                    .filter(|t| wt.intersect(&t.map(Vec3A::from), f32::INFINITY).is_some())
+                    .filter(|t| {
+                        with_watertight!(origin, dir, |wt| wt
+                            .intersect(&t.map(Vec3A::from), f32::INFINITY)
+                            .is_some())
+                    })
                     .count();
                 assert!(
                     hits >= 1,

@@ -99,13 +99,12 @@ impl Sampler {
     }
 
     /// Two numbers in [0, 1)², stratified together across the pixel's samples.
+    /// (Dimensions 0 and 1 of one 4D evaluation: the values `sample` gives
+    /// per dimension, at half the cost of two scalar evaluations.)
     #[inline]
     pub fn next_2d(&mut self) -> Vec2 {
-        let seed = self.next_seed();
-        Vec2::new(
-            sobol_burley::sample(self.index, 0, seed),
-            sobol_burley::sample(self.index, 1, seed),
-        )
+        let [x, y, ..] = self.next_4d();
+        Vec2::new(x, y)
     }
 }
 
@@ -126,10 +125,19 @@ mod tests {
         assert_ne!(Sampler::new(7, 0, 123, 5).next_1d(), c.next_1d());
     }
 
-    /// The first 2^k samples of one request stratify [0,1)²: 16 samples put one in
-    /// each 4×4 cell (a (0,2)-sequence property of Sobol dims 0,1 kept by Owen scrambling).
+    /// The 4D evaluation `next_2d` and `next_4d` use gives, per dimension,
+    /// exactly the crate's scalar `sample` for the same seed (so `next_2d`
+    /// taking two lanes of it draws the numbers two scalar calls would).
     #[test]
     fn four_d_matches_scalar_dimensions() {
+        for i in 0..4096u32 {
+            let seed = hash_u32(i.wrapping_mul(7919));
+            let index = hash_u32(i) % SOBOL_MAX_INDEX;
+            let four = sobol_burley::sample_4d(index, 0, seed);
+            for (d, v) in four.iter().enumerate() {
+                assert_eq!(*v, sobol_burley::sample(index, d as u32, seed));
+            }
+        }
         let a = Sampler::new(3, 1, 9, 17).next_4d();
         let b = Sampler::new(3, 1, 9, 17).next_2d();
         assert_eq!((a[0], a[1]), (b.x, b.y));
