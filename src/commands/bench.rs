@@ -5,13 +5,17 @@
 //! - The ray kernel's rays/s on fixed ray sets ([`RaySets`]): closest hit
 //!   (camera and first-bounce rays) and shadow rays separately, on one thread
 //!   (per core) and on all.
-//! - Path samples/s: a full render with `--integrator` (default `path`) at the
+//! - Samples/s of a full render with `--integrator` (default `path`) at the
 //!   given spp and max depth (pixels × spp / render seconds), the figure
-//!   Mitsuba's `render_mitsuba.py` reports as samples_per_s.
+//!   Mitsuba's `render_mitsuba.py` reports as samples_per_s; for a cache
+//!   integrator also its phases (the `seconds_*` fields of its stats).
+//! - `--against-mitsuba`: the same render side by side with Mitsuba 3
+//!   (`bench_mitsuba.rs`).
 
 use std::path::PathBuf;
 use std::time::Instant;
 
+use clap::ValueEnum;
 use glam::Vec2;
 use rayon::prelude::*;
 use serde_json::json;
@@ -20,7 +24,7 @@ use super::prepare::prepare;
 use crate::cli::BenchArgs;
 use crate::error::Error;
 use crate::geometry::{spawn_ray, Ray};
-use crate::integrators::render_with;
+use crate::integrators::render_with_report;
 use crate::math::sampling::sample_cosine_hemisphere;
 use crate::math::Sampler;
 use crate::scene::camera::PerspectiveCamera;
@@ -97,14 +101,32 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
     let shadow_core = rate(1, &sets.shadow, true)?;
     let shadow_all = rate(threads, &sets.shadow, true)?;
 
-    // Full path tracer.
-    let mut path_rates = Vec::new();
-    let mut path_seconds = Vec::new();
+    // A full render with `--integrator`, and a cache's phases (the median
+    // run's `seconds_*` fields of its stats).
+    let mut renders = Vec::new();
     for _ in 0..runs {
-        let out = render_with(scene, camera, settings, false);
-        path_rates.push(out.counters.samples as f64 / out.seconds);
-        path_seconds.push(out.seconds);
+        let (out, report) = render_with_report(scene, camera, settings, false);
+        let mut phases = serde_json::Map::new();
+        if let Some(serde_json::Value::Object(fields)) = report.map(|r| r.to_json()) {
+            phases.extend(
+                fields
+                    .into_iter()
+                    .filter(|(k, v)| k.starts_with("seconds_") && v.is_number()),
+            );
+        }
+        renders.push((
+            out.seconds,
+            out.counters.samples as f64 / out.seconds,
+            phases,
+        ));
     }
+    renders.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (render_seconds, render_rate, phases) = renders.swap_remove(renders.len() / 2);
+    let integrator = settings
+        .integrator
+        .to_possible_value()
+        .map(|v| v.get_name().to_string())
+        .unwrap_or_default();
     let result = json!({
         "scene": scene_path.display().to_string(),
         "width": w,
@@ -120,15 +142,17 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
         "closest_rays_per_second_per_core": closest_core,
         "shadow_rays_per_second": shadow_all,
         "shadow_rays_per_second_per_core": shadow_core,
-        "path_samples_per_second": median(path_rates),
-        "path_render_seconds": median(path_seconds),
+        "integrator": integrator,
+        "samples_per_second": render_rate,
+        "render_seconds": render_seconds,
+        "phases": phases,
         "runs": runs,
     });
     if args.json {
         println!("{result}");
     } else {
         println!(
-            "{}: {} triangles, {}x{}, {} threads\n  BVH build              {:8.3} ms\n  closest-hit rays/s     {:8.3} M  ({:.3} M per core)\n  shadow rays/s          {:8.3} M  ({:.3} M per core)\n  path samples/s         {:8.3} M  ({} spp, max depth {}, {:.2} s)",
+            "{}: {} triangles, {}x{}, {} threads\n  BVH build              {:8.3} ms\n  closest-hit rays/s     {:8.3} M  ({:.3} M per core)\n  shadow rays/s          {:8.3} M  ({:.3} M per core)\n  {:<22} {:8.3} M samples/s  ({} spp, max depth {}, {:.2} s)",
             scene_path.display(),
             result["triangles"],
             w,
@@ -139,11 +163,19 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
             closest_core * 1e-6,
             shadow_all * 1e-6,
             shadow_core * 1e-6,
-            result["path_samples_per_second"].as_f64().unwrap_or(0.0) * 1e-6,
+            integrator,
+            render_rate * 1e-6,
             settings.spp,
             settings.max_depth,
-            result["path_render_seconds"].as_f64().unwrap_or(0.0),
+            render_seconds,
         );
+        for (phase, seconds) in &phases {
+            println!(
+                "    {:<20} {:8.3} s",
+                phase.trim_start_matches("seconds_"),
+                seconds.as_f64().unwrap_or(0.0)
+            );
+        }
     }
     Ok(())
 }
