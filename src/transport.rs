@@ -237,7 +237,7 @@ pub fn direct_light(
 /// the next ray and its state, or `None` when the path ends. `taken` is what
 /// the hook returned: its cached part is not continued, its weight scales
 /// the throughput, and a light-only cached part ends the path.
-#[inline]
+#[inline(always)]
 pub fn continue_path(
     params: PathParams,
     v: &Vertex,

@@ -529,7 +529,7 @@ impl Scene {
     }
 
     /// Closest surface hit along `ray`.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
         let h = self.accel.intersect(ray)?;
         let (mesh, inst, local) = self.locate(h.triangle, h.instance);
