@@ -35,6 +35,44 @@ pub fn hash2(a: u32, b: u32) -> u32 {
     hash_u32(a ^ hash_u32(b).wrapping_add(0x9e37_79b9))
 }
 
+/// `sobol_burley::sample_4d(index, 0, seed)`, composed from the crate's
+/// `parts` with the Sobol matrix product by table: Sobol points are linear
+/// over GF(2) in the index bits, so the direction-vector XOR over the 16
+/// bits the crate uses (the top ones of the reversed, shuffled index) is
+/// the XOR of two 256-entry tables, one per byte, made once with
+/// `parts::sobol_int4_rev` — instead of a loop over the set bits. Same
+/// values bit for bit (test `four_d_matches_scalar_dimensions`).
+#[inline]
+fn sobol_4d(index: u32, seed: u32) -> [f32; 4] {
+    use sobol_burley::parts::{hash, hash_int4, owen_scramble_int4_rev, owen_scramble_rev, Int4};
+    // The shuffle and the per-lane scramble keys of `sample_4d` (dimension set 0).
+    let shuffled = owen_scramble_rev(index.reverse_bits(), hash(seed ^ 0x79c6_8e4a));
+    let tables = sobol_tables();
+    let sobol: Int4 = Int4::from(tables[0][(shuffled >> 24) as usize])
+        ^ Int4::from(tables[1][((shuffled >> 16) & 0xff) as usize]);
+    let scramble = Int4::from([seed.wrapping_mul(0x9c8f_2d3b); 4])
+        ^ Int4::from([0x912f_69ba, 0x174f_18ab, 0x691e_72ca, 0xb40c_c1b8]);
+    owen_scramble_int4_rev(sobol, hash_int4(scramble))
+        .reverse_bits()
+        .to_f32_norm()
+}
+
+/// The byte tables of [`sobol_4d`]: entry b of table k is the Sobol point
+/// (dimensions 0–3, reversed bits) of the reversed index with byte b at
+/// bits 24 − 8k … 31 − 8k and zeros elsewhere.
+fn sobol_tables() -> &'static [[[u32; 4]; 256]; 2] {
+    static TABLES: std::sync::OnceLock<Box<[[[u32; 4]; 256]; 2]>> = std::sync::OnceLock::new();
+    TABLES.get_or_init(|| {
+        let mut t = Box::new([[[0u32; 4]; 256]; 2]);
+        for (k, table) in t.iter_mut().enumerate() {
+            for (b, entry) in table.iter_mut().enumerate() {
+                *entry = sobol_burley::parts::sobol_int4_rev((b as u32) << (24 - 8 * k), 0).into();
+            }
+        }
+        t
+    })
+}
+
 /// Sample stream of one pixel sample (one camera path).
 #[derive(Clone, Copy, Debug)]
 pub struct Sampler {
@@ -78,7 +116,7 @@ impl Sampler {
     #[inline]
     pub fn next_4d(&mut self) -> [f32; 4] {
         let seed = self.next_seed();
-        sobol_burley::sample_4d(self.index, 0, seed)
+        sobol_4d(self.index, seed)
     }
 
     /// Stream `stream` of this sample, independent of this one and of the
@@ -125,15 +163,20 @@ mod tests {
         assert_ne!(Sampler::new(7, 0, 123, 5).next_1d(), c.next_1d());
     }
 
-    /// The 4D evaluation `next_2d` and `next_4d` use gives, per dimension,
-    /// exactly the crate's scalar `sample` for the same seed (so `next_2d`
-    /// taking two lanes of it draws the numbers two scalar calls would).
+    /// The table-based 4D evaluation `next_2d` and `next_4d` use gives
+    /// exactly the crate's `sample_4d`, and per dimension its scalar `sample`
+    /// (so `next_2d`, two lanes of it, draws what two scalar calls would).
     #[test]
     fn four_d_matches_scalar_dimensions() {
-        for i in 0..4096u32 {
-            let seed = hash_u32(i.wrapping_mul(7919));
-            let index = hash_u32(i) % SOBOL_MAX_INDEX;
-            let four = sobol_burley::sample_4d(index, 0, seed);
+        // Every index the sampler uses, each under its own seed.
+        for index in 0..SOBOL_MAX_INDEX {
+            let seed = hash_u32(index.wrapping_mul(7919));
+            let four = sobol_4d(index, seed);
+            assert_eq!(
+                four,
+                sobol_burley::sample_4d(index, 0, seed),
+                "index {index}"
+            );
             for (d, v) in four.iter().enumerate() {
                 assert_eq!(*v, sobol_burley::sample(index, d as u32, seed));
             }
