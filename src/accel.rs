@@ -283,9 +283,14 @@ impl Blas {
                 node.intersect_ray(&ray, state.oct_inv4),
                 {
                     let id = state.primitive_id as usize;
+                    // Both the scaled range test and t < tmax, as obvhs'
+                    // `ray_traverse` applies them: a later triangle whose
+                    // divided t rounds to the current best does not win.
                     if let Some((t, _, b1, b2)) = wt.intersect(&self.vertices[id], ray.tmax) {
-                        ray.tmax = t;
-                        best = Some((t, b1, b2, id));
+                        if t < ray.tmax {
+                            ray.tmax = t;
+                            best = Some((t, b1, b2, id));
+                        }
                     }
                 }
             );

@@ -60,6 +60,13 @@ const CASES: &[(&str, &str, &[&str])] = &[
         "scenes/cbox_glossy/cbox.gltf",
         &["--integrator", "radiance-cache"],
     ),
+    // At 96 px: the width where a change to the closest-hit tie rule (a
+    // later triangle whose t rounds to the best one's) showed, 48 px did not.
+    (
+        "cbox-radiance-96",
+        "scenes/cbox_glossy/cbox.gltf",
+        &["--integrator", "radiance-cache", "--width", "96"],
+    ),
     (
         "cbox-radiance-auto-gradient",
         "scenes/cbox_glossy/cbox.gltf",
@@ -206,7 +213,7 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Renders one case at 48 px wide, 4 spp, seed 3 with the data folder `data`
+/// Renders one case at 48 px wide (unless its options give `--width`), 4 spp, seed 3 with the data folder `data`
 /// and returns the SHA-256 of its pixels' f32 bits (RGB, row-major,
 /// little-endian).
 fn render_hash(name: &str, scene: &str, extra: &[&str], threads: u32, data: &Path) -> String {
@@ -220,7 +227,12 @@ fn render_hash(name: &str, scene: &str, extra: &[&str], threads: u32, data: &Pat
         .arg(scene)
         .arg("-o")
         .arg(&out)
-        .args(["--width", "48", "--spp", "4", "--seed", "3", "--quiet"])
+        .args(if extra.contains(&"--width") {
+            &[][..]
+        } else {
+            &["--width", "48"][..]
+        })
+        .args(["--spp", "4", "--seed", "3", "--quiet"])
         .args(["--threads", &threads.to_string()])
         .arg("--data")
         .arg(data)
