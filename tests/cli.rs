@@ -434,3 +434,70 @@ fn hsh_accuracy_json_and_bad_bands() {
     assert!(stderr(&bad).contains("--bands 11"), "{}", stderr(&bad));
     assert_eq!(stderr(&bad).trim().lines().count(), 1);
 }
+
+/// `bench --against-mitsuba` says what is missing — the Mitsuba twin of a
+/// scene other than the default one, the reference tools, Mitsuba's Python —
+/// before rendering anything; `--dump-rays` names a folder it cannot write.
+#[test]
+fn bench_side_by_side_and_ray_dump_errors_name_what_is_missing() {
+    let dir = temp_dir("cli-bench");
+    let never = dir.join("never.exr");
+    let run = |args: &[&str], env: &[(&str, &Path)]| {
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_radcache"));
+        cmd.current_dir(repo("")).args(args);
+        for (k, v) in env {
+            cmd.env(k, v);
+        }
+        cmd.output().expect("run radcache")
+    };
+    let floor = repo("scenes/glossy_floor/glossy_floor.gltf");
+    assert_fails(
+        &run(&["bench", &floor, "--against-mitsuba"], &[]),
+        "Mitsuba twin",
+        &never,
+    );
+    let nowhere = dir.join("nowhere");
+    assert_fails(
+        &run(
+            &["bench", "--against-mitsuba"],
+            &[("RADCACHE_REFERENCE", &nowhere)],
+        ),
+        "nowhere",
+        &never,
+    );
+    let reference = repo("../shared/reference");
+    if Path::new(&reference)
+        .join("tools/render_mitsuba.py")
+        .exists()
+    {
+        assert_fails(
+            &run(
+                &["bench", "--against-mitsuba"],
+                &[("RADCACHE_MITSUBA_PYTHON", &nowhere)],
+            ),
+            "no Python with Mitsuba",
+            &never,
+        );
+    }
+    let file = dir.join("a-file");
+    std::fs::write(&file, b"x").unwrap();
+    let under = file.join("rays");
+    assert_fails(
+        &run(
+            &[
+                "bench",
+                "--width",
+                "8",
+                "--spp",
+                "1",
+                "--runs",
+                "1",
+                "--dump-rays",
+                under.to_str().unwrap(),
+            ],
+            &[],
+        ),
+        "a-file",
+        &never,
+    );
+}
