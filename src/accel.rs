@@ -2,12 +2,15 @@
 //!
 //! Compressed wide BVHs (CWBVH; Ylitie, Karras, Laine, "Efficient Incoherent
 //! Ray Traversal on GPUs Through Compressed Wide BVHs", HPG 2017) built by
-//! obvhs' PLOC builder, traversed with obvhs'
-//! generic closures. The ray–triangle test in the callback is the watertight
-//! test of Woop, Benthin, Wald, "Watertight Ray/Triangle Intersection", JCGT
-//! 2(1), 2013 (obvhs' own Möller–Trumbore test lets rays slip through shared
+//! obvhs' PLOC builder, traversed by loops written on obvhs' `traverse!`
+//! macro with its node test. The ray–triangle test is the watertight test of
+//! Woop, Benthin, Wald, "Watertight Ray/Triangle Intersection", JCGT 2(1),
+//! 2013 (obvhs' own Möller–Trumbore test lets rays slip through shared
 //! edges of closed meshes), with the f64 fallback of its section 4 when an
-//! edge function is exactly zero.
+//! edge function is exactly zero; its axis permutation is a type parameter.
+//! The kernel is compiled for baseline x86-64 and for AVX2, picked at run
+//! time (`intersect_for_cpu`); docs/decisions.md "Throughput" has what
+//! was measured.
 //!
 //! Two levels (pbrt-v4's instancing, `BVHAggregate` over `TransformedPrimitive`):
 //! one bottom-level BVH per stored mesh — the world-space mesh and every
