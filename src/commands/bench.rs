@@ -7,7 +7,8 @@
 //!   (per core) and on all.
 //! - Samples/s of a full render with `--integrator` (default `path`) at the
 //!   given spp and max depth (pixels × spp / render seconds), the figure
-//!   Mitsuba's `render_mitsuba.py` reports as samples_per_s; for a cache
+//!   Mitsuba's `render_mitsuba.py` reports as samples_per_s, with the
+//!   render's own closest-hit and shadow rays per second; for a cache
 //!   integrator also its phases (the `seconds_*` fields of its stats).
 //! - `--against-mitsuba`: the same render side by side with Mitsuba 3
 //!   (`bench_mitsuba.rs`).
@@ -118,10 +119,16 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
             out.seconds,
             out.counters.samples as f64 / out.seconds,
             phases,
+            // The render's own rays (a cache's gathers included) per second.
+            (
+                out.counters.rays as f64 / out.seconds,
+                out.counters.shadow_rays as f64 / out.seconds,
+            ),
         ));
     }
     renders.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let (render_seconds, render_rate, phases) = renders.swap_remove(renders.len() / 2);
+    let (render_seconds, render_rate, phases, (render_closest, render_shadow)) =
+        renders.swap_remove(renders.len() / 2);
     let integrator = settings
         .integrator
         .to_possible_value()
@@ -144,6 +151,8 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
         "shadow_rays_per_second_per_core": shadow_core,
         "integrator": integrator,
         "samples_per_second": render_rate,
+        "render_closest_rays_per_second": render_closest,
+        "render_shadow_rays_per_second": render_shadow,
         "render_seconds": render_seconds,
         "phases": phases,
         "runs": runs,
@@ -152,7 +161,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
         println!("{result}");
     } else {
         println!(
-            "{}: {} triangles, {}x{}, {} threads\n  BVH build              {:8.3} ms\n  closest-hit rays/s     {:8.3} M  ({:.3} M per core)\n  shadow rays/s          {:8.3} M  ({:.3} M per core)\n  {:<22} {:8.3} M samples/s  ({} spp, max depth {}, {:.2} s)",
+            "{}: {} triangles, {}x{}, {} threads\n  BVH build              {:8.3} ms\n  closest-hit rays/s     {:8.3} M  ({:.3} M per core)\n  shadow rays/s          {:8.3} M  ({:.3} M per core)\n  {:<22} {:8.3} M samples/s  ({} spp, max depth {}, {:.2} s; {:.2} M closest-hit + {:.2} M shadow rays/s)",
             scene_path.display(),
             result["triangles"],
             w,
@@ -168,6 +177,8 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
             settings.spp,
             settings.max_depth,
             render_seconds,
+            render_closest * 1e-6,
+            render_shadow * 1e-6,
         );
         for (phase, seconds) in &phases {
             println!(
