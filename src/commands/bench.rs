@@ -16,7 +16,6 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use clap::ValueEnum;
 use glam::Vec2;
 use rayon::prelude::*;
 use serde_json::json;
@@ -129,11 +128,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
     renders.sort_by(|a, b| a.0.total_cmp(&b.0));
     let (render_seconds, render_rate, phases, (render_closest, render_shadow)) =
         renders.swap_remove(renders.len() / 2);
-    let integrator = settings
-        .integrator
-        .to_possible_value()
-        .map(|v| v.get_name().to_string())
-        .unwrap_or_default();
+    let integrator = settings.integrator.name();
     let result = json!({
         "scene": scene_path.display().to_string(),
         "width": w,

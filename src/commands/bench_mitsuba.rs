@@ -20,7 +20,6 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use clap::ValueEnum;
 use serde_json::{json, Value};
 
 use crate::cli::BenchArgs;
@@ -94,11 +93,7 @@ pub fn run(args: &BenchArgs, scene: &Path, xml: Option<&Path>) -> Result<(), Err
     let pixels = (res.0 * res.1) as f64;
     let ours = pixels * o.spp as f64 / median(radcache_seconds.clone());
     let theirs = mitsuba["samples_per_s"].as_f64().unwrap_or(f64::NAN);
-    let integrator = o
-        .integrator
-        .to_possible_value()
-        .map(|v| v.get_name().to_string())
-        .unwrap_or_default();
+    let integrator = o.integrator.name();
     let report = json!({
         "scene": scene.display().to_string(),
         "mitsuba_scene": xml.display().to_string(),
@@ -181,17 +176,13 @@ fn side_by_side(
         mitsuba["res"][1].as_u64().unwrap_or(0),
     );
     let exe = std::env::current_exe().map_err(|e| usage(format!("radcache executable: {e}")))?;
-    let integrator = o
-        .integrator
-        .to_possible_value()
-        .map(|v| v.get_name().to_string())
-        .unwrap_or_default();
+    let integrator = o.integrator.name();
     let mut seconds = Vec::with_capacity(runs);
     for _ in 0..runs {
         let mut cmd = Command::new(&exe);
         cmd.arg("render")
             .arg(scene)
-            .args(["--integrator", &integrator])
+            .args(["--integrator", integrator])
             .args(["--spp", &o.spp.to_string()])
             .args(["--width", &res.0.to_string()])
             .args(["--height", &res.1.to_string()])
