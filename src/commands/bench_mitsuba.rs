@@ -22,6 +22,7 @@ use std::time::Instant;
 
 use serde_json::{json, Value};
 
+use super::bench::median;
 use crate::cli::BenchArgs;
 use crate::error::Error;
 
@@ -209,9 +210,4 @@ fn side_by_side(
         }
     }
     Ok((mitsuba, seconds, res))
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
 }
