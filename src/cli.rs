@@ -213,9 +213,11 @@ pub struct RenderOptions {
     /// there is none).
     #[arg(long)]
     pub camera: Option<usize>,
-    /// Equirectangular environment map (EXR) lighting the scene, importance-sampled.
-    #[arg(long, value_name = "FILE.exr")]
-    pub env: Option<PathBuf>,
+    /// The environment: `none`, `uniform:V` or `uniform:R,G,B` (radiance), or an
+    /// equirectangular EXR map (importance-sampled). Replaces a scene .toml's
+    /// environment and the default one (see "Lighting" in the README).
+    #[arg(long, value_name = "ENV", value_parser = parse_env)]
+    pub env: Option<EnvArg>,
     /// Allow glTF buffer and image URIs outside the scene's folder.
     #[arg(long)]
     pub allow_external_uris: bool,
@@ -494,6 +496,59 @@ impl From<InstancingArg> for crate::scene::Instancing {
 }
 
 /// `on` / `off` switches.
+/// `--env`: an environment named on the command line.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EnvArg {
+    /// `none`: no environment at all.
+    None,
+    /// `uniform:R,G,B` (or `uniform:V`): radiance from every direction.
+    Uniform([f32; 3]),
+    /// An equirectangular EXR map (a path; `./none` for a file named `none`).
+    File(PathBuf),
+}
+
+impl std::fmt::Display for EnvArg {
+    /// The argument as given (forwarded to child processes).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EnvArg::None => write!(f, "none"),
+            EnvArg::Uniform([r, g, b]) => write!(f, "uniform:{r},{g},{b}"),
+            EnvArg::File(p) => write!(f, "{}", p.display()),
+        }
+    }
+}
+
+fn parse_env(s: &str) -> Result<EnvArg, String> {
+    if s == "none" {
+        return Ok(EnvArg::None);
+    }
+    if let Some(rest) = s.strip_prefix("uniform:") {
+        let values = rest
+            .split(',')
+            .map(|v| v.trim().parse::<f32>())
+            .collect::<Result<Vec<f32>, _>>()
+            .map_err(|_| format!("`{rest}`: expected uniform:V or uniform:R,G,B (numbers)"))?;
+        let rgb = match values[..] {
+            [v] => [v; 3],
+            [r, g, b] => [r, g, b],
+            _ => {
+                return Err(format!(
+                    "`{rest}`: expected 1 or 3 values, got {}",
+                    values.len()
+                ))
+            }
+        };
+        if rgb.iter().any(|v| !v.is_finite() || *v < 0.0) {
+            return Err(format!("`{rest}`: radiance must be finite and ≥ 0"));
+        }
+        return Ok(EnvArg::Uniform(rgb));
+    }
+    if s.is_empty() {
+        return Err("expected none, uniform:R,G,B or an EXR file".into());
+    }
+    Ok(EnvArg::File(PathBuf::from(s)))
+}
+
 fn parse_on_off(s: &str) -> Result<bool, String> {
     match s {
         "on" => Ok(true),

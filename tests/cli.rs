@@ -77,8 +77,9 @@ fn renders_default_scene_with_png_and_stats() {
     assert_eq!(names.len(), 3, "{names:?}");
 }
 
-/// Without `--quiet` a render ends with a two-line summary on stderr:
-/// integrator, resolution, spp, time, then every file written.
+/// Without `--quiet` a render says what lights the scene, then ends with a
+/// two-line summary on stderr: integrator, resolution, spp, time, then every
+/// file written.
 #[test]
 fn render_ends_with_a_summary() {
     let dir = temp_dir("cli-summary");
@@ -86,9 +87,13 @@ fn render_ends_with_a_summary() {
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
     let lines: Vec<&str> = err.lines().collect();
-    assert_eq!(lines.len(), 2, "{err}");
+    assert_eq!(lines.len(), 3, "{err}");
+    assert_eq!(
+        lines[0],
+        "lighting: 1 emissive material (2 triangles, 100 % of the power); no environment"
+    );
     for needle in ["cbox.gltf: path, 16x16, 1 spp, ", " s total"] {
-        assert!(lines[0].contains(needle), "{needle:?} not in {err}");
+        assert!(lines[1].contains(needle), "{needle:?} not in {err}");
     }
     let wrote = format!(
         "  wrote {}, {} (preview), {} (stats)",
@@ -96,7 +101,7 @@ fn render_ends_with_a_summary() {
         png.display(),
         json.display()
     );
-    assert_eq!(lines[1], wrote);
+    assert_eq!(lines[2], wrote);
 }
 
 /// `--env` loads an equirectangular EXR: a constant map of radiance 0.25 around

@@ -1170,7 +1170,10 @@ fn other_bad_input_is_an_error() {
     case(
         "required.gltf",
         &|j| j["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]),
-        &["not a valid glTF 2.0 file", "extensionsRequired"],
+        &[
+            "requires the extension KHR_draco_mesh_compression",
+            "extensionsRequired",
+        ],
     );
     case(
         "count0.gltf",

@@ -195,7 +195,7 @@ fn side_by_side(
             cmd.args(["--threads", &t.to_string()]);
         }
         if let Some(env) = &o.env {
-            cmd.arg("--env").arg(env);
+            cmd.arg("--env").arg(env.to_string());
         }
         let t = Instant::now();
         let out = cmd

@@ -6,7 +6,8 @@
 use std::path::Path;
 use std::time::Instant;
 
-use crate::cli::RenderOptions;
+use crate::cli::{EnvArg, RenderOptions};
+use crate::color::Rgb;
 use crate::error::Error;
 use crate::image_io;
 use crate::scene::animation::AnimationSelection;
@@ -84,9 +85,12 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
     };
     let start = Instant::now();
     let environment = match &options.env {
-        Some(path) => Some(Environment::Map(EnvironmentMap::new(image_io::read_exr(
-            path,
-        )?))),
+        Some(EnvArg::File(path)) => Some(Environment::Map(EnvironmentMap::new(
+            image_io::read_exr(path)?,
+        ))),
+        // A black environment is none (`LightSet::add_environment`).
+        Some(EnvArg::None) => Some(Environment::Uniform(Rgb::ZERO)),
+        Some(EnvArg::Uniform(rgb)) => Some(Environment::Uniform(Rgb::from_array(*rgb))),
         None => None,
     };
     let scene = scene::load(

@@ -202,12 +202,11 @@ pub fn render_one(
                 .into(),
         });
     }
-    if scene.default_environment && !args.quiet {
-        eprintln!(
-            "note: {} has no lights; lighting it with a uniform white environment (radiance {})",
-            args.scene.display(),
-            scene::DEFAULT_ENVIRONMENT_RADIANCE
-        );
+    if !args.quiet {
+        for feature in &scene.unsupported {
+            eprintln!("warning: {}: {feature}", args.scene.display());
+        }
+        eprintln!("{}", scene.lighting);
     }
 
     let loaded = match &args.cache_in {
@@ -304,6 +303,9 @@ pub fn render_one(
         },
         "degenerate_triangles_skipped": scene.load_stats.degenerate_triangles_skipped,
         "lights": scene.lights.lights.len(),
+        "lighting": scene.lighting.to_string(),
+        "default_environment": scene.default_environment,
+        "unsupported": scene.unsupported,
         "mean_luminance": out.image.mean_luminance(),
     });
     if let (Some(crop), Some(map)) = (settings.crop, stats.as_object_mut()) {

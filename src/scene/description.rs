@@ -175,6 +175,9 @@ pub struct SceneDescription {
     pub stats: LoadStats,
     /// The file's node animations (glTF §3.11).
     pub animation: AnimationInfo,
+    /// Features the file uses that radcache does not render as meant, one
+    /// line each (`gltf_features`).
+    pub unsupported: Vec<String>,
 }
 
 /// What a file's animations are (all of them, selected or not, except

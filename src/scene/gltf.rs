@@ -215,6 +215,7 @@ pub fn load_gltf(path: &Path, options: &LoadOptions) -> Result<SceneDescription,
             .map(|i| scene.meshes[i.mesh as usize].indices.len())
             .sum::<usize>();
     scene.stats.instances = scene.instances.len();
+    scene.unsupported = super::gltf_features::unsupported(&document);
     Ok(loader.scene)
 }
 
@@ -277,17 +278,32 @@ fn parse_error(path: &Path, error: gltf::Error) -> SceneError {
 /// `EXT_mesh_gpu_instancing`, which radcache reads but the gltf crate does not
 /// know, is taken out of `extensionsRequired` before validation.
 fn parse_contained(path: &Path, bytes: &[u8]) -> Result<gltf::Gltf, SceneError> {
-    let parse = || -> Result<gltf::Gltf, gltf::Error> {
+    // Ok(Err(name)): the file requires an extension radcache does not read.
+    let parse = || -> Result<Result<gltf::Gltf, String>, gltf::Error> {
         let gltf::Gltf { document, blob } = gltf::Gltf::from_slice_without_validation(bytes)?;
         let mut json = document.into_json();
+        if let Some(e) = json
+            .extensions_required
+            .iter()
+            .find(|e| !super::gltf_features::SUPPORTED_EXTENSIONS.contains(&e.as_str()))
+        {
+            return Ok(Err(e.clone()));
+        }
         json.extensions_required.retain(|e| e != GPU_INSTANCING);
-        Ok(gltf::Gltf {
+        Ok(Ok(gltf::Gltf {
             document: gltf::Document::from_json(json)?,
             blob,
-        })
+        }))
     };
     match crate::limits::contain_panic(parse) {
-        Ok(parsed) => parsed.map_err(|error| parse_error(path, error)),
+        Ok(Ok(Ok(parsed))) => Ok(parsed),
+        Ok(Ok(Err(extension))) => Err(SceneError::Invalid {
+            path: path.to_path_buf(),
+            message: format!(
+                "requires the extension {extension} (extensionsRequired), which radcache does not support"
+            ),
+        }),
+        Ok(Err(error)) => Err(parse_error(path, error)),
         Err(message) => Err(SceneError::Parse {
             path: path.to_path_buf(),
             cause: format!("invalid glTF (the gltf crate's validation failed: {message})"),

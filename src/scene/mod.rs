@@ -8,6 +8,8 @@ pub mod description;
 pub mod error;
 pub mod fingerprint;
 pub mod gltf;
+mod gltf_features;
+pub mod lighting;
 pub mod lights;
 pub mod material;
 pub mod texture;
@@ -126,8 +128,12 @@ pub struct Scene {
     pub load_stats: LoadStats,
     /// Seconds spent building the BVH.
     pub bvh_seconds: f64,
-    /// True when the default uniform environment was added (no light in the file).
+    /// True when the default uniform environment was added (`lighting` module).
     pub default_environment: bool,
+    /// What lights the scene (the line a render prints).
+    pub lighting: lighting::Lighting,
+    /// The file's features radcache does not render as meant (a warning each).
+    pub unsupported: Vec<String>,
     /// Camera used when none is asked for (a scene `.toml`'s `camera`).
     pub default_camera: Option<usize>,
     /// The glTF file's animations.
@@ -137,10 +143,10 @@ pub struct Scene {
 /// Load a scene file (`.gltf` / `.glb`, or a `.toml` render description
 /// naming a glTF file) and prepare it for rendering; materials bound to BRDF
 /// library entries (glTF extras `"radcache_brdf"`, the `.toml`'s
-/// `[materials]`) get their library BRDF. `environment` replaces the default
-/// lighting (and a `.toml` environment): without any, a scene with no light
-/// at all gets a uniform white environment of radiance
-/// [`DEFAULT_ENVIRONMENT_RADIANCE`].
+/// `[materials]`) get their library BRDF. `environment` (a black one for
+/// none) replaces a `.toml` environment and the default one; without any,
+/// the policy of [`lighting`] decides whether the scene gets a uniform
+/// environment of radiance [`DEFAULT_ENVIRONMENT_RADIANCE`].
 pub fn load(
     path: &Path,
     options: &SceneOptions,
@@ -324,6 +330,7 @@ impl Scene {
             cameras,
             stats,
             animation,
+            unsupported,
         } = desc;
         let placed: usize = instances
             .iter()
@@ -379,28 +386,45 @@ impl Scene {
             (Vec3::ZERO, 1.0)
         };
 
-        let emits = |m: &TriangleMesh| {
-            m.material
-                .iter()
-                .any(|&k| materials[k as usize].emissive.max_element() > 0.0)
-        };
-        let has_emitter = emits(&mesh) || instances.iter().any(|i| emits(&meshes[i.mesh as usize]));
-        let default_environment = environment.is_none() && !has_emitter && punctual.is_empty();
-        let environment = if default_environment {
-            Some(Environment::Uniform(Rgb::splat(
-                DEFAULT_ENVIRONMENT_RADIANCE,
-            )))
-        } else {
-            environment
-        };
         let emitters = emitter_triangles(&mesh, &meshes, &instances, &materials);
-        let lights = LightSet::new(
+        let emitting: std::collections::BTreeSet<u32> =
+            emitters.iter().map(|e| e.material).collect();
+        let bright_emitter = emitting
+            .iter()
+            .any(|&k| materials[k as usize].emissive.max_element() > 1.0);
+        let given = environment.is_some();
+        let mut lights = LightSet::new(
             emitters,
             &materials,
             &textures,
             &punctual,
             environment,
             radius,
+        );
+        let default_environment = !given
+            && !lighting::lights_suffice(
+                punctual.len(),
+                bright_emitter,
+                lights.power().triangles,
+                surface_area(&mesh, &meshes, &instances),
+            );
+        if default_environment {
+            lights.add_environment(
+                Environment::Uniform(Rgb::splat(DEFAULT_ENVIRONMENT_RADIANCE)),
+                radius,
+            );
+        }
+        let lighting = lighting::Lighting::new(
+            &lights,
+            emitting.len(),
+            bright_emitter,
+            if given {
+                lighting::EnvironmentSource::Given
+            } else if default_environment {
+                lighting::EnvironmentSource::Default
+            } else {
+                lighting::EnvironmentSource::None
+            },
         );
         Scene {
             path: path.to_path_buf(),
@@ -417,6 +441,8 @@ impl Scene {
             load_stats: stats,
             bvh_seconds,
             default_environment,
+            lighting,
+            unsupported,
             default_camera: None,
             animation,
         }
@@ -637,6 +663,24 @@ fn append_transformed(mesh: &mut TriangleMesh, object: &TriangleMesh, world: &Af
 }
 
 /// World-space triangles whose material emits, with their ids.
+/// One-sided area of every triangle in world space, instances counted.
+fn surface_area(mesh: &TriangleMesh, meshes: &[TriangleMesh], instances: &[Instance]) -> f32 {
+    let area = |m: &TriangleMesh, xf: &Affine3A| -> f64 {
+        m.indices
+            .iter()
+            .map(|idx| {
+                let [a, b, c] = idx.map(|k| xf.transform_point3(m.positions[k as usize]));
+                0.5 * f64::from((b - a).cross(c - a).length())
+            })
+            .sum()
+    };
+    let placed: f64 = instances
+        .iter()
+        .map(|i| area(&meshes[i.mesh as usize], &i.world_from_object))
+        .sum();
+    (area(mesh, &Affine3A::IDENTITY) + placed) as f32
+}
+
 fn emitter_triangles(
     mesh: &TriangleMesh,
     meshes: &[TriangleMesh],

@@ -141,6 +141,22 @@ impl Environment {
         }
     }
 
+    /// One phrase for the lighting line, e.g. "uniform radiance 1".
+    pub fn describe(&self) -> String {
+        match self {
+            Environment::Uniform(c) if c.x == c.y && c.y == c.z => {
+                format!("uniform radiance {}", c.x)
+            }
+            Environment::Uniform(c) => format!("uniform radiance ({}, {}, {})", c.x, c.y, c.z),
+            Environment::Map(m) => format!(
+                "environment map {}×{} (mean radiance {:.3})",
+                m.image.width,
+                m.image.height,
+                crate::color::luminance(m.mean)
+            ),
+        }
+    }
+
     /// Mean radiance over the sphere (for power-based light selection).
     pub fn mean_radiance(&self) -> Rgb {
         match self {

@@ -76,7 +76,35 @@ pub struct LightSet {
     selection: Distribution1D,
     /// (triangle id, index into `lights`) of the emissive triangles, by id.
     triangle_light: Vec<(u32, u32)>,
+    /// Power of each light (the selection weights), indexed like `lights`.
+    power: Vec<f32>,
     pub environment: Option<Environment>,
+}
+
+/// Total power of the lights by kind (the selection weights' units: W for a
+/// unit of radiance, pbrt-v4 `Light::Phi`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LightPower {
+    pub triangles: f32,
+    pub punctual: f32,
+    pub environment: f32,
+}
+
+impl LightPower {
+    pub fn total(&self) -> f32 {
+        self.triangles + self.punctual + self.environment
+    }
+}
+
+/// Power of a distant environment of mean radiance `mean` around a scene of
+/// bounding radius `scene_radius`: pbrt-v4 `ImageInfiniteLight::Phi`,
+/// 4π · π r² · L̄ (the flux through a disc of radius r from every direction).
+fn environment_power(mean: Rgb, scene_radius: f32) -> f32 {
+    4.0 * std::f32::consts::PI
+        * std::f32::consts::PI
+        * scene_radius
+        * scene_radius
+        * luminance(mean)
 }
 
 /// Emitted radiance of a material at `uv` (emissive factor × strength × texture).
@@ -160,23 +188,54 @@ impl LightSet {
                 }
             });
         }
-        if let Some(env) = &environment {
-            lights.push(Light::Environment);
-            // pbrt-v4 ImageInfiniteLight::Phi: 4π · π r² · mean radiance.
-            let r2 = scene_radius * scene_radius;
-            power.push(
-                4.0 * std::f32::consts::PI
-                    * std::f32::consts::PI
-                    * r2
-                    * luminance(env.mean_radiance()),
-            );
-        }
-        LightSet {
+        let mut set = LightSet {
             selection: Distribution1D::new(&power),
             lights,
             triangle_light,
-            environment,
+            power,
+            environment: None,
+        };
+        if let Some(env) = environment {
+            set.add_environment(env, scene_radius);
         }
+        set
+    }
+
+    /// Add the environment (the scene's only one). A black environment is no
+    /// light: it is dropped, so escaping rays cost nothing (`--env none`).
+    pub fn add_environment(&mut self, environment: Environment, scene_radius: f32) {
+        debug_assert!(self.environment.is_none(), "one environment per scene");
+        let mean = environment.mean_radiance();
+        if mean.max_element() <= 0.0 {
+            return;
+        }
+        self.lights.push(Light::Environment);
+        self.power.push(environment_power(mean, scene_radius));
+        self.selection = Distribution1D::new(&self.power);
+        self.environment = Some(environment);
+    }
+
+    /// Numbers of emissive triangles and of punctual lights.
+    pub fn counts(&self) -> (usize, usize) {
+        let punctual = self
+            .lights
+            .iter()
+            .filter(|l| matches!(l, Light::Punctual(_)))
+            .count();
+        (self.triangle_light.len(), punctual)
+    }
+
+    /// Power of the lights by kind.
+    pub fn power(&self) -> LightPower {
+        let mut p = LightPower::default();
+        for (light, &w) in self.lights.iter().zip(&self.power) {
+            match light {
+                Light::Triangle(_) => p.triangles += w,
+                Light::Punctual(_) => p.punctual += w,
+                Light::Environment => p.environment += w,
+            }
+        }
+        p
     }
 
     /// True when the scene has no light at all.

@@ -1,0 +1,248 @@
+//! The lighting policy (`scene::lighting`): when the default environment is
+//! added, the line a render prints, `--env none|uniform:…`, and every glTF
+//! sample of the data folder rendered visibly at its defaults.
+
+mod support;
+
+use std::path::Path;
+
+use glam::Vec3;
+use radcache::color::Rgb;
+use radcache::scene::description::{Material, PunctualLight};
+use radcache::scene::lighting::EnvironmentSource;
+use radcache::scene::lights::Environment;
+use radcache::scene::Scene;
+use support::cli::{radcache, stderr, temp_dir};
+use support::scenes::{camera_at, description, lambert, push_flat, quad};
+
+/// A 10 × 10 m grey floor (area 100 m²) and a 0.2 × 0.2 m emissive square
+/// (0.04 m², facing down) of radiance `le` at y = 1, plus a point light if asked.
+fn floor_with_lamp(le: f32, point_light: bool, environment: Option<Environment>) -> Scene {
+    let mut desc = description(camera_at(Vec3::new(0.0, 1.0, 5.0), 40.0));
+    desc.materials.push(lambert(Vec3::splat(0.5)));
+    desc.materials.push(Material {
+        emissive: Rgb::splat(le),
+        ..lambert(Vec3::ZERO)
+    });
+    push_flat(&mut desc.mesh, &quad(0.0, 5.0, true), 0);
+    push_flat(&mut desc.mesh, &quad(1.0, 0.1, false), 1);
+    if point_light {
+        desc.lights.push(PunctualLight::Point {
+            position: Vec3::new(0.0, 2.0, 0.0),
+            intensity: Rgb::splat(10.0),
+            range: f32::INFINITY,
+        });
+    }
+    Scene::from_description(Path::new("floor"), desc, environment)
+}
+
+/// Rule 3: a lamp of radiance 1 over 0.04 % of the surface area is decorative
+/// (mean irradiance ratio 4e-4, far below the rule's 0.1): the default
+/// environment is added and the line says why.
+#[test]
+fn decorative_emission_gets_the_default_environment() {
+    let scene = floor_with_lamp(1.0, false, None);
+    assert!(scene.default_environment);
+    assert_eq!(scene.lighting.environment, EnvironmentSource::Default);
+    assert!(scene.lights.environment.is_some());
+    let line = scene.lighting.to_string();
+    assert!(
+        line.starts_with("lighting: 1 emissive material (2 triangles"),
+        "{line}"
+    );
+    assert!(
+        line.contains("default environment, uniform radiance 1"),
+        "{line}"
+    );
+    assert!(line.contains("too weak"), "{line}");
+}
+
+/// Rule 2: an emitter brighter than 1 (emissive strength), a punctual light,
+/// or emission over much of the surface area lights the scene alone.
+#[test]
+fn real_lights_keep_the_scene_as_authored() {
+    for (what, scene) in [
+        ("bright lamp", floor_with_lamp(5.0, false, None)),
+        ("point light", floor_with_lamp(1.0, true, None)),
+    ] {
+        assert!(!scene.default_environment, "{what}");
+        assert!(scene.lights.environment.is_none(), "{what}");
+        assert!(
+            scene.lighting.to_string().ends_with("; no environment"),
+            "{what}"
+        );
+    }
+    // A room glowing everywhere at radiance 0.5 (the closed furnace): ratio 0.5.
+    let furnace = support::scenes::closed_sphere(0.7, 0.5);
+    assert!(!furnace.default_environment);
+}
+
+/// Rule 1: a given environment replaces the default; a black one is none.
+#[test]
+fn given_environments_are_used_as_given() {
+    let none = floor_with_lamp(1.0, false, Some(Environment::Uniform(Rgb::ZERO)));
+    assert!(!none.default_environment);
+    assert!(
+        none.lights.environment.is_none(),
+        "a black environment is dropped"
+    );
+    assert_eq!(none.lighting.environment, EnvironmentSource::None);
+    let grey = floor_with_lamp(1.0, false, Some(Environment::Uniform(Rgb::splat(0.5))));
+    assert_eq!(grey.lighting.environment, EnvironmentSource::Given);
+    let line = grey.lighting.to_string();
+    assert!(line.contains("+ uniform radiance 0.5 ("), "{line}");
+    // Power shares: lamp π·0.04·1 against the environment's 4π²r²·0.5.
+    let p = grey.lights.power();
+    let share = p.environment / p.total();
+    assert!(share > 0.99, "{share}");
+}
+
+/// `--env none` turns every light but the file's off; `--env uniform:…`
+/// lights a lightless file; malformed values are one-line usage errors.
+#[test]
+fn env_flag_forms() {
+    let dir = temp_dir("lighting-env");
+    let scene = support::cli::repo("scenes/cbox_glossy/cbox.gltf");
+    let out = dir.join("x.exr");
+    let run = |env: &str| {
+        radcache(&[
+            "render",
+            &scene,
+            "--integrator",
+            "path",
+            "--spp",
+            "1",
+            "--width",
+            "16",
+            "-o",
+            out.to_str().unwrap(),
+            "--env",
+            env,
+        ])
+    };
+    let o = run("none");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(
+            "lighting: 1 emissive material (2 triangles, 100 % of the power); no environment"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    let o = run("uniform:0.5,0.25,1");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("+ uniform radiance (0.5, 0.25, 1)"),
+        "{}",
+        stderr(&o)
+    );
+    for bad in [
+        "uniform:",
+        "uniform:1,2",
+        "uniform:-1",
+        "uniform:nan",
+        "uniform:a,b,c",
+    ] {
+        let o = run(bad);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {}", stderr(&o));
+        assert!(stderr(&o).contains("--env"), "{bad}: {}", stderr(&o));
+        assert!(!out.exists() || std::fs::remove_file(&out).is_ok());
+    }
+    let o = run("/nonexistent/sky.exr");
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("/nonexistent/sky.exr"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// Every glTF sample of the data folder at its defaults, at a tiny size:
+/// either it renders and is not black (mean luminance > 0.02, the issue's
+/// "almost black"), or it requires an extension radcache lacks and says so;
+/// each prints the lighting line and a warning per unsupported feature.
+#[test]
+fn every_sample_asset_renders_visibly() {
+    let Some(data) = support::data::data_dir("every_sample_asset_renders_visibly") else {
+        return;
+    };
+    let mut files: Vec<_> = walk(&data.join("gltf"))
+        .into_iter()
+        .filter(|p| matches!(p.extension().and_then(|e| e.to_str()), Some("gltf" | "glb")))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 10, "{} glTF samples", files.len());
+    let dir = temp_dir("lighting-samples");
+    // Features the samples are known to use (data folder README): each must
+    // be named in a warning line.
+    let expected_warnings = [
+        ("NormalTangentTest.glb", "normal map"),
+        ("NormalTangentMirrorTest.glb", "normal map"),
+        ("Cameras.gltf", "orthographic camera"),
+    ];
+    for file in &files {
+        let name = file.file_name().unwrap().to_str().unwrap();
+        let stats = dir.join(format!("{name}.json"));
+        let o = radcache(&[
+            "render",
+            file.to_str().unwrap(),
+            "--integrator",
+            "path",
+            "--spp",
+            "4",
+            "--width",
+            "32",
+            "-o",
+            dir.join(format!("{name}.exr")).to_str().unwrap(),
+            "--stats-json",
+            stats.to_str().unwrap(),
+        ]);
+        let err = stderr(&o);
+        if !o.status.success() {
+            assert!(
+                err.contains("requires the extension")
+                    && err.contains(name)
+                    && err.lines().count() == 1,
+                "{name}: failed without naming a required extension: {err}"
+            );
+            continue;
+        }
+        assert_eq!(err.matches("lighting: ").count(), 1, "{name}: {err}");
+        let json: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
+        let mean = json["mean_luminance"].as_f64().unwrap();
+        assert!(
+            mean > 0.02,
+            "{name}: mean luminance {mean} (almost black)\n{err}"
+        );
+        let warnings = json["unsupported"].as_array().unwrap();
+        assert_eq!(
+            err.matches("warning: ").count(),
+            warnings.len(),
+            "{name}: {err}"
+        );
+        for (file, feature) in expected_warnings {
+            if name == file {
+                assert!(
+                    warnings
+                        .iter()
+                        .any(|w| w.as_str().unwrap().contains(feature)),
+                    "{name}: {err}"
+                );
+            }
+        }
+    }
+}
+
+fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = entry.path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
