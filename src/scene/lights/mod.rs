@@ -10,6 +10,7 @@
 //! unless their material is double-sided.
 
 pub mod environment;
+pub mod sunsky;
 
 use glam::{Vec2, Vec3};
 
