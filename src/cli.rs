@@ -323,6 +323,11 @@ pub struct RenderArgs {
     /// (radiance cache: the records at camera hits; path tracer: no records).
     #[arg(long, value_name = "OUT.png", conflicts_with_all = ["crop", "tile"])]
     pub debug_records: Option<PathBuf>,
+    /// Stream the image to a running tev viewer while it renders (default
+    /// address 127.0.0.1:14158), tile by tile; the caches add their record view.
+    #[arg(long, value_name = "HOST:PORT", num_args = 0..=1,
+          default_missing_value = crate::display::DEFAULT_ADDRESS)]
+    pub tev: Option<String>,
     /// Render frames FIRST to LAST (inclusive) of the glTF animations at t = frame / fps;
     /// a run of `#` in the output names is the zero-padded frame number.
     #[arg(long, value_name = "FIRST..LAST", conflicts_with_all = ["time", "cache_in", "cache_out"])]

@@ -12,6 +12,7 @@ pub mod cli;
 pub mod color;
 pub mod commands;
 pub mod compare;
+pub mod display;
 pub mod draw;
 pub mod error;
 pub mod film;

@@ -169,6 +169,16 @@ pub fn render<I: Integrator>(
                 pixels.push((acc.mean(), acc.variance_of_mean()));
             }
         }
+        if crate::display::active() {
+            let means: Vec<Rgb> = pixels.iter().map(|p| p.0).collect();
+            crate::display::tile(
+                tile.x0,
+                tile.y0,
+                tile.x1 - tile.x0,
+                tile.y1 - tile.y0,
+                &means,
+            );
+        }
         progress.inc(1);
         (pixels, counters)
     };

@@ -21,6 +21,9 @@ use crate::settings::PixelWindow;
 /// frames of `--frames` (`sequence.rs`); unless `--quiet`, end with a
 /// two-line summary on stderr.
 pub fn run(args: &RenderArgs) -> Result<(), Error> {
+    if let Some(address) = &args.tev {
+        crate::display::connect(address).map_err(Error::Usage)?;
+    }
     match &args.frames {
         Some(spec) => super::sequence::run(args, spec),
         None => render_one(args, false, None).map(|_| ()),
@@ -189,6 +192,13 @@ pub fn render_one(
         None => crop,
     };
     prepared.settings.validate().map_err(Error::Usage)?;
+    let is_cache = cache_file::kind_of(prepared.settings.integrator).is_some();
+    let image_name = args
+        .output
+        .file_name()
+        .unwrap_or_default()
+        .to_string_lossy();
+    crate::display::begin(&image_name, w, h, is_cache);
     let Prepared {
         scene,
         settings,
@@ -254,10 +264,14 @@ pub fn render_one(
     if let Some(p) = &args.png {
         image_io::write_png_preview(p, &out.image, args.exposure)?;
     }
-    if let Some(p) = &args.debug_records {
+    if args.debug_records.is_some() || (is_cache && crate::display::active()) {
         let marks = cache_report.as_ref().map(|r| r.marks()).unwrap_or_default();
         let rgb = record_view(&out.image, &marks, args.exposure);
-        image_io::write_png_rgb8(p, out.image.width, out.image.height, &rgb)?;
+        let (iw, ih) = (out.image.width, out.image.height);
+        crate::display::overlay(window.x0, window.y0, iw, ih, &rgb);
+        if let Some(p) = &args.debug_records {
+            image_io::write_png_rgb8(p, iw, ih, &rgb)?;
+        }
     }
     let c = &out.counters;
     if c.nonfinite_samples > 0 {
