@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
+use crate::scene::lights::environment::SunSkySpec;
 use crate::settings;
 use crate::settings::IntegratorKind;
 
@@ -213,9 +214,11 @@ pub struct RenderOptions {
     /// there is none).
     #[arg(long)]
     pub camera: Option<usize>,
-    /// The environment: `none`, `uniform:V` or `uniform:R,G,B` (radiance), or an
-    /// equirectangular EXR map (importance-sampled). Replaces a scene .toml's
-    /// environment and the default one (see "Lighting" in the README).
+    /// The environment: `none`, `uniform:V` or `uniform:R,G,B` (radiance),
+    /// `sunsky:KEY=VALUE,…` (Hosek–Wilkie sun and sky as Mitsuba 3's `sunsky`;
+    /// keys elevation, azimuth or direction=x:y:z, turbidity, albedo, sun_scale,
+    /// sky_scale, aperture), or an equirectangular EXR map. Replaces a scene
+    /// .toml's environment and the default one (README, "Lighting").
     #[arg(long, value_name = "ENV", value_parser = parse_env)]
     pub env: Option<EnvArg>,
     /// Allow glTF buffer and image URIs outside the scene's folder.
@@ -510,6 +513,8 @@ pub enum EnvArg {
     Uniform([f32; 3]),
     /// An equirectangular EXR map (a path; `./none` for a file named `none`).
     File(PathBuf),
+    /// `sunsky[:KEY=VALUE,…]`: the Hosek–Wilkie sun and sky (the spec, checked).
+    SunSky(String),
 }
 
 impl std::fmt::Display for EnvArg {
@@ -519,6 +524,7 @@ impl std::fmt::Display for EnvArg {
             EnvArg::None => write!(f, "none"),
             EnvArg::Uniform([r, g, b]) => write!(f, "uniform:{r},{g},{b}"),
             EnvArg::File(p) => write!(f, "{}", p.display()),
+            EnvArg::SunSky(spec) => write!(f, "sunsky:{spec}"),
         }
     }
 }
@@ -548,8 +554,12 @@ fn parse_env(s: &str) -> Result<EnvArg, String> {
         }
         return Ok(EnvArg::Uniform(rgb));
     }
+    if let Some(spec) = s.strip_prefix("sunsky:").or((s == "sunsky").then_some("")) {
+        SunSkySpec::parse(spec)?.build()?;
+        return Ok(EnvArg::SunSky(spec.to_string()));
+    }
     if s.is_empty() {
-        return Err("expected none, uniform:R,G,B or an EXR file".into());
+        return Err("expected none, uniform:R,G,B, sunsky:… or an EXR file".into());
     }
     Ok(EnvArg::File(PathBuf::from(s)))
 }

@@ -148,6 +148,26 @@ fn env_flag_forms() {
         assert!(stderr(&o).contains("--env"), "{bad}: {}", stderr(&o));
         assert!(!out.exists() || std::fs::remove_file(&out).is_ok());
     }
+    let o = run("sunsky:elevation=30,azimuth=180,turbidity=4,albedo=0.1:0.2:0.3");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("+ sun and sky (Hosek–Wilkie; sun elevation 30.0°, turbidity 4)"),
+        "{}",
+        stderr(&o)
+    );
+    for (bad, says) in [
+        ("sunsky:turbidity=20", "turbidity = 20 is outside [1, 10]"),
+        ("sunsky:foo=1", "unknown key `foo`"),
+        ("sunsky:elevation", "expected KEY=VALUE"),
+        ("sunsky:elevation=95", "elevation must be in"),
+        ("sunsky:direction=0:1:0,azimuth=3", "not both"),
+        ("sunsky:direction=0:0:0", "direction"),
+        ("sunsky:albedo=2", "albedo"),
+    ] {
+        let o = run(bad);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{bad}: {}", stderr(&o));
+    }
     let o = run("/nonexistent/sky.exr");
     assert!(!o.status.success());
     assert!(
@@ -155,6 +175,65 @@ fn env_flag_forms() {
         "{}",
         stderr(&o)
     );
+}
+
+/// A scene `.toml` light `type = "sunsky"` is the scene's environment (and
+/// `--env` replaces it); two environments, or a bad key, are errors naming
+/// the file.
+#[test]
+fn toml_sunsky_lights() {
+    let dir = temp_dir("lighting-toml");
+    let gltf = support::cli::repo("scenes/cbox_glossy/cbox.gltf");
+    let write = |name: &str, lights: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, format!("gltf = {gltf:?}\n{lights}")).unwrap();
+        p
+    };
+    let options = radcache::scene::SceneOptions::default();
+    let good = write(
+        "sun.toml",
+        "[[lights]]\ntype = \"sunsky\"\nelevation = 10\nazimuth = 90\nturbidity = 2\n",
+    );
+    let scene = radcache::scene::load(&good, &options, None).unwrap();
+    let Some(Environment::SunSky(sky)) = &scene.lights.environment else {
+        panic!("no sun and sky: {}", scene.lighting);
+    };
+    assert!(
+        (sky.sun_direction() - Vec3::new(10f32.to_radians().cos(), 10f32.to_radians().sin(), 0.0))
+            .length()
+            < 1e-6
+    );
+    assert_eq!(scene.lighting.environment, EnvironmentSource::Given);
+    let replaced =
+        radcache::scene::load(&good, &options, Some(Environment::Uniform(Rgb::ONE))).unwrap();
+    assert!(matches!(
+        replaced.lights.environment,
+        Some(Environment::Uniform(_))
+    ));
+    for (name, lights, says) in [
+        (
+            "two.toml",
+            "[[lights]]\ntype = \"sunsky\"\n[[lights]]\ntype = \"environment\"\nradiance = 1\n",
+            "2 environments",
+        ),
+        (
+            "key.toml",
+            "[[lights]]\ntype = \"sunsky\"\nheight = 3\n",
+            "height",
+        ),
+        (
+            "range.toml",
+            "[[lights]]\ntype = \"sunsky\"\nturbidity = 0.5\n",
+            "turbidity",
+        ),
+    ] {
+        let path = write(name, lights);
+        let e = radcache::scene::load(&path, &options, None)
+            .err()
+            .expect(name)
+            .to_string();
+        assert!(e.contains(name) && e.contains(says), "{name}: {e}");
+    }
 }
 
 /// Every glTF sample of the data folder at its defaults, at a tiny size:

@@ -12,7 +12,7 @@ use crate::error::Error;
 use crate::image_io;
 use crate::scene::animation::AnimationSelection;
 use crate::scene::camera::PerspectiveCamera;
-use crate::scene::lights::environment::EnvironmentMap;
+use crate::scene::lights::environment::{EnvironmentMap, SunSkySpec};
 use crate::scene::lights::Environment;
 use crate::scene::{self, Scene, SceneOptions};
 use crate::settings::IntegratorKind;
@@ -91,6 +91,11 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
         // A black environment is none (`LightSet::add_environment`).
         Some(EnvArg::None) => Some(Environment::Uniform(Rgb::ZERO)),
         Some(EnvArg::Uniform(rgb)) => Some(Environment::Uniform(Rgb::from_array(*rgb))),
+        Some(EnvArg::SunSky(spec)) => Some(Environment::SunSky(
+            SunSkySpec::parse(spec)
+                .and_then(|s| s.build())
+                .map_err(|e| Error::Usage(format!("--env sunsky:{spec}: {e}")))?,
+        )),
         None => None,
     };
     let scene = scene::load(

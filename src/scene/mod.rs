@@ -238,7 +238,7 @@ pub fn load(
             ),
         });
     }
-    let environment = environment.or(toml_environment.map(Environment::Uniform));
+    let environment = environment.or(toml_environment);
     let mut scene = Scene::from_description_with(path, desc, environment, options.instancing);
     scene.default_camera = default_camera;
     Ok(scene)

@@ -14,6 +14,8 @@
 //! # type = "directional": direction (travel direction), irradiance
 //! # type = "quad": corner, edge_u, edge_v, radiance — one-sided, emits towards edge_u × edge_v
 //! # type = "environment": radiance (uniform; replaced by --env)
+//! # type = "sunsky": elevation, azimuth (degrees) or direction, turbidity, albedo,
+//! #   sun_scale, sky_scale, aperture (all optional; replaced by --env)
 //! ```
 //!
 //! Unknown keys, unknown material names or indices and unknown library
@@ -31,6 +33,8 @@ use super::description::{Material, PunctualLight, SceneDescription};
 use super::error::SceneError;
 use crate::brdf::library::Colour;
 use crate::color::Rgb;
+use crate::scene::lights::environment::SunSkySpec;
+use crate::scene::lights::Environment;
 
 /// Prefix of a `gltf` path relative to the data folder.
 pub const DATA_PREFIX: &str = "data:";
@@ -56,6 +60,8 @@ pub enum LightSpec {
     Environment {
         radiance: Colour,
     },
+    /// The Hosek–Wilkie sun and sky (keys of [`SunSkySpec`]).
+    Sunsky(SunSkySpec),
 }
 
 /// The file as written.
@@ -120,6 +126,17 @@ pub fn read(path: &Path, data_dir: &Path) -> Result<RenderDescription, SceneErro
     for light in &file.lights {
         check_light(path, light)?;
     }
+    let environments = file
+        .lights
+        .iter()
+        .filter(|l| matches!(l, LightSpec::Environment { .. } | LightSpec::Sunsky(_)))
+        .count();
+    if environments > 1 {
+        return Err(invalid(
+            path,
+            format!("[[lights]]: {environments} environments (`environment`, `sunsky`); a scene has one"),
+        ));
+    }
     Ok(RenderDescription {
         path: path.to_path_buf(),
         gltf,
@@ -183,12 +200,16 @@ fn check_light(path: &Path, light: &LightSpec) -> Result<(), SceneError> {
             colour("radiance", *radiance)
         }
         LightSpec::Environment { radiance } => colour("radiance", *radiance),
+        LightSpec::Sunsky(spec) => spec
+            .build()
+            .map(|_| ())
+            .map_err(|e| invalid(path, format!("[[lights]] sunsky: {e}"))),
     }
 }
 
-/// Adds the description's lights to a loaded glTF; returns the uniform
-/// environment radiance, if one is given.
-pub fn add_lights(desc: &mut SceneDescription, lights: &[LightSpec]) -> Option<Rgb> {
+/// Adds the description's lights to a loaded glTF; returns its environment,
+/// if one is given.
+pub fn add_lights(desc: &mut SceneDescription, lights: &[LightSpec]) -> Option<Environment> {
     let mut environment = None;
     for light in lights {
         match *light {
@@ -219,7 +240,11 @@ pub fn add_lights(desc: &mut SceneDescription, lights: &[LightSpec]) -> Option<R
                 Vec3::from_array(edge_v),
                 radiance.0,
             ),
-            LightSpec::Environment { radiance } => environment = Some(radiance.0),
+            LightSpec::Environment { radiance } => {
+                environment = Some(Environment::Uniform(radiance.0))
+            }
+            // `read` built it once already: it cannot fail here.
+            LightSpec::Sunsky(spec) => environment = spec.build().ok().map(Environment::SunSky),
         }
     }
     environment

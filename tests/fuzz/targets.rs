@@ -81,6 +81,7 @@ const CACHE_ARGS: [&str; 8] = [
 ];
 
 /// One seed: files staged in the work folder, one of which is mutated.
+#[derive(Clone)]
 pub struct Seed {
     label: String,
     files: Vec<(String, Vec<u8>)>,
@@ -339,7 +340,19 @@ radiance = [0.1, 0.1, 0.1]
         ],
         mutated: 0,
     };
-    vec![measured, made]
+    // The same with a sun and sky (every key) as its environment.
+    let sunsky = toml.replace(
+        "type = \"environment\"\nradiance = [0.1, 0.1, 0.1]",
+        "type = \"sunsky\"\nelevation = 30.0\nazimuth = 45.0\nturbidity = 3.0\nalbedo = [0.1, 0.2, 0.3]\n\
+         sun_scale = 1.0\nsky_scale = 1.0\naperture = 0.5358",
+    );
+    assert_ne!(sunsky, toml);
+    let mut made_sunsky = Seed {
+        label: "glossy_floor_sunsky".into(),
+        ..made.clone()
+    };
+    made_sunsky.files[0].1 = sunsky.into_bytes();
+    vec![measured, made, made_sunsky]
 }
 
 fn glb_seeds() -> Vec<Seed> {

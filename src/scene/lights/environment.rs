@@ -1,6 +1,13 @@
-//! Distant environment lighting: a uniform radiance, or an equirectangular
+//! Distant environment lighting: a uniform radiance, an equirectangular
 //! (latitude–longitude) EXR map importance-sampled by luminance × sin θ
-//! (pbrt-v4 §12.5.3, with the piecewise-constant 2D distribution of §A.5.6).
+//! (pbrt-v4 §12.5.3, with the piecewise-constant 2D distribution of §A.5.6),
+//! or the Hosek–Wilkie sun and sky ([`super::sunsky`]).
+//!
+//! The sun is part of the environment: next-event estimation samples it
+//! (a one-sample mixture of the sun's cone and the sky), and rays that find
+//! it by BRDF sampling are MIS-weighted against that, so the caches, whose
+//! gathers leave every environment hit to the shading point's light sample
+//! (`transport::PathState::beta_emission`), treat the sun as direct light.
 //!
 //! Direction convention (world, +Y up, glTF): v = θ/π with θ = acos(y) (row 0 is
 //! straight up), u = 0.5 + atan2(x, −z)/(2π), so the centre of the image is seen
@@ -15,6 +22,7 @@ use crate::color::{luminance, Rgb};
 use crate::image_io::Image;
 use crate::math::sampling::{sample_uniform_sphere, uniform_sphere_pdf};
 use crate::math::Distribution2D;
+use crate::scene::lights::sunsky::{SunSky, SunSkyParams};
 
 /// An equirectangular environment map.
 #[derive(Clone, Debug)]
@@ -30,6 +38,8 @@ pub enum Environment {
     /// The same radiance from every direction.
     Uniform(Rgb),
     Map(EnvironmentMap),
+    /// The Hosek–Wilkie sky with its sun.
+    SunSky(SunSky),
 }
 
 /// Map a unit direction to equirectangular (u, v) ∈ [0,1)².
@@ -105,6 +115,7 @@ impl Environment {
         match self {
             Environment::Uniform(c) => *c,
             Environment::Map(m) => m.lookup(direction_to_uv(dir_world)),
+            Environment::SunSky(s) => s.eval(dir_world),
         }
     }
 
@@ -122,6 +133,7 @@ impl Environment {
                 // Jacobian of (u, v) → direction: dω = 2π² sin θ du dv.
                 Some((d, m.lookup(uv), pdf_uv / (2.0 * PI * PI * sin_theta)))
             }
+            Environment::SunSky(s) => s.sample(u),
         }
     }
 
@@ -138,6 +150,7 @@ impl Environment {
                 }
                 m.distribution.pdf(uv) / (2.0 * PI * PI * sin_theta)
             }
+            Environment::SunSky(s) => s.pdf(dir_world),
         }
     }
 
@@ -154,6 +167,14 @@ impl Environment {
                 m.image.height,
                 crate::color::luminance(m.mean)
             ),
+            Environment::SunSky(s) => {
+                let p = s.params();
+                let elevation = p.sun_direction.y.clamp(-1.0, 1.0).asin().to_degrees();
+                format!(
+                    "sun and sky (Hosek–Wilkie; sun elevation {elevation:.1}°, turbidity {})",
+                    p.turbidity
+                )
+            }
         }
     }
 
@@ -162,7 +183,108 @@ impl Environment {
         match self {
             Environment::Uniform(c) => *c,
             Environment::Map(m) => m.mean,
+            Environment::SunSky(s) => s.mean_radiance(),
         }
+    }
+}
+
+/// A sun and sky as a user writes it: `--env sunsky:KEY=VALUE,…` or a scene
+/// `.toml` light `type = "sunsky"` with the same keys. The sun is given by
+/// `direction` (world, toward the sun) or by `elevation` (degrees above the
+/// horizon, default 45) and `azimuth` (degrees from −Z toward +X, default 0);
+/// the other keys default as [`SunSkyParams`] (Mitsuba 3's `sunsky`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SunSkySpec {
+    pub direction: Option<[f32; 3]>,
+    pub elevation: Option<f32>,
+    pub azimuth: Option<f32>,
+    pub turbidity: Option<f32>,
+    pub albedo: Option<crate::brdf::library::Colour>,
+    pub sun_scale: Option<f32>,
+    pub sky_scale: Option<f32>,
+    /// Full apparent angle of the sun, degrees.
+    pub aperture: Option<f32>,
+}
+
+impl SunSkySpec {
+    /// Parse `KEY=VALUE,…` (vectors and colours as `x:y:z`, or one number).
+    pub fn parse(spec: &str) -> Result<SunSkySpec, String> {
+        let mut out = SunSkySpec::default();
+        for item in spec.split(',').filter(|s| !s.trim().is_empty()) {
+            let (key, value) = item
+                .split_once('=')
+                .ok_or_else(|| format!("`{item}`: expected KEY=VALUE"))?;
+            let (key, value) = (key.trim(), value.trim());
+            let numbers = || -> Result<Vec<f32>, String> {
+                value
+                    .split(':')
+                    .map(|v| v.trim().parse::<f32>())
+                    .collect::<Result<_, _>>()
+                    .map_err(|_| format!("`{key}={value}`: not a number"))
+            };
+            let number = || -> Result<f32, String> {
+                match numbers()?[..] {
+                    [v] => Ok(v),
+                    _ => Err(format!("`{key}={value}`: expected one number")),
+                }
+            };
+            match key {
+                "direction" => match numbers()?[..] {
+                    [x, y, z] => out.direction = Some([x, y, z]),
+                    _ => return Err(format!("`{key}={value}`: expected x:y:z")),
+                },
+                "elevation" => out.elevation = Some(number()?),
+                "azimuth" => out.azimuth = Some(number()?),
+                "turbidity" => out.turbidity = Some(number()?),
+                "albedo" => {
+                    let rgb = match numbers()?[..] {
+                        [v] => Rgb::splat(v),
+                        [r, g, b] => Rgb::new(r, g, b),
+                        _ => return Err(format!("`{key}={value}`: expected V or R:G:B")),
+                    };
+                    out.albedo = Some(crate::brdf::library::Colour(rgb));
+                }
+                "sun_scale" => out.sun_scale = Some(number()?),
+                "sky_scale" => out.sky_scale = Some(number()?),
+                "aperture" => out.aperture = Some(number()?),
+                _ => {
+                    return Err(format!(
+                        "unknown key `{key}` (direction, elevation, azimuth, turbidity, \
+                         albedo, sun_scale, sky_scale, aperture)"
+                    ))
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// The emitter (every range checked by [`SunSky::new`]).
+    pub fn build(&self) -> Result<SunSky, String> {
+        let d = SunSkyParams::default();
+        let sun_direction = match (self.direction, self.elevation, self.azimuth) {
+            (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
+                return Err("give the sun's direction or its elevation/azimuth, not both".into())
+            }
+            (Some(v), None, None) => Vec3::from_array(v),
+            (None, e, a) => {
+                let (e, a) = (e.unwrap_or(45.0), a.unwrap_or(0.0));
+                if !e.is_finite() || !(-90.0..=90.0).contains(&e) || !a.is_finite() {
+                    return Err(format!(
+                        "elevation {e}° / azimuth {a}°: elevation must be in [−90, 90], both finite"
+                    ));
+                }
+                SunSkyParams::from_elevation_azimuth(e, a)
+            }
+        };
+        SunSky::new(&SunSkyParams {
+            sun_direction,
+            turbidity: self.turbidity.unwrap_or(d.turbidity),
+            albedo: self.albedo.map_or(d.albedo, |c| c.0),
+            sun_scale: self.sun_scale.unwrap_or(d.sun_scale),
+            sky_scale: self.sky_scale.unwrap_or(d.sky_scale),
+            sun_aperture_degrees: self.aperture.unwrap_or(d.sun_aperture_degrees),
+        })
     }
 }
 
