@@ -124,3 +124,18 @@ fn glossy_variant_matches_mitsuba_at_64_spp() {
         0.00356,
     );
 }
+
+/// The default scene also lit by the Hosek–Wilkie sun and sky (sun 25° above
+/// the horizon behind the camera, shining in through the open front; turbidity
+/// 3, albedo 0.3): Mitsuba 3's `sunsky` against radcache's model of it, the sun
+/// through next-event estimation and MIS, the sky through the opening.
+#[test]
+fn sun_and_sky_match_mitsuba_at_64_spp() {
+    // Mitsuba at 64 spp against its 8192-spp reference (seeds 1, 2, 3;
+    // PROVENANCE.md): relMSE 0.0182 / 0.0174 / 0.0178; the bound is the smallest.
+    check_against_mitsuba(
+        "tests/data/reference/cbox_sunsky/scene.toml",
+        "tests/data/reference/cbox_sunsky/cbox_sunsky_mitsuba_8192spp.exr",
+        0.0174,
+    );
+}
