@@ -294,6 +294,15 @@ fn every_sample_asset_renders_visibly() {
             mean > 0.02,
             "{name}: mean luminance {mean} (almost black)\n{err}"
         );
+        // The policy's choice where the data folder's README says what a file has:
+        // the bevy box and the emissive-strength spheres are lit by their
+        // emitters (strength > 1); the files without lights get the default.
+        let default_env = json["default_environment"].as_bool().unwrap();
+        match name {
+            "CornellBox.glb" | "EmissiveStrengthTest.glb" => assert!(!default_env, "{name}: {err}"),
+            "MetalRoughSpheresNoTextures.glb" | "Box.glb" => assert!(default_env, "{name}: {err}"),
+            _ => {}
+        }
         let warnings = json["unsupported"].as_array().unwrap();
         assert_eq!(
             err.matches("warning: ").count(),

@@ -10,6 +10,8 @@
 //! wrong BRDF, light or depth convention adds a bias that shows up as extra
 //! relMSE, a shifted mean, or a shifted mean over one object's pixels.
 
+mod support;
+
 use std::path::PathBuf;
 
 use radcache::compare::compare;
@@ -138,4 +140,48 @@ fn sun_and_sky_match_mitsuba_at_64_spp() {
         "tests/data/reference/cbox_sunsky/cbox_sunsky_mitsuba_8192spp.exr",
         0.0174,
     );
+}
+
+/// The caches under sun and sky, at the CLI's defaults: the sun is direct
+/// light at the shading point (next-event estimation), never in a record —
+/// a record that held it would smear its shadows and bias the mean.
+#[test]
+fn caches_handle_the_sun_as_direct_light() {
+    let reference = read_exr(&repo(
+        "tests/data/reference/cbox_sunsky/cbox_sunsky_mitsuba_8192spp.exr",
+    ))
+    .unwrap();
+    let dir = support::cli::temp_dir("sunsky-caches");
+    for integrator in ["radiance-cache", "irradiance-cache"] {
+        let out = dir.join(format!("{integrator}.exr"));
+        let o = support::cli::radcache(&[
+            "render",
+            repo("tests/data/reference/cbox_sunsky/scene.toml")
+                .to_str()
+                .unwrap(),
+            "--integrator",
+            integrator,
+            "--quiet",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", support::cli::stderr(&o));
+        let m = compare(&read_exr(&out).unwrap(), &reference).unwrap();
+        eprintln!("{integrator} (64 spp) vs Mitsuba: {m}");
+        // Measured 6.4e-4 (radiance) and 1.7e-3 (irradiance cache) at the defaults; the bound is a quarter of the path tracer's 64-spp noise
+        // floor here (0.0174): a cache that lost or doubled the sun, or blurred
+        // its shadow edges through records, lands far above it.
+        assert!(m.relmse < 0.0174 / 4.0, "{integrator}: relMSE {}", m.relmse);
+        // The issue's ±1 % in mean luminance (measured −0.21 % and −0.19 %).
+        assert!(
+            (m.lum_ratio - 1.0).abs() < 0.01,
+            "{integrator}: ratio {}",
+            m.lum_ratio
+        );
+        for (name, x0, y0, w, h) in REGIONS {
+            let r = mean_lum(&read_exr(&out).unwrap(), x0, y0, w, h)
+                / mean_lum(&reference, x0, y0, w, h);
+            assert!((r - 1.0).abs() < 0.02, "{integrator} {name}: ratio {r}");
+        }
+    }
 }
