@@ -255,9 +255,8 @@ fn every_sample_asset_renders_visibly() {
     // Features the samples are known to use (data folder README): each must
     // be named in a warning line.
     let expected_warnings = [
-        ("NormalTangentTest.glb", "normal map"),
-        ("NormalTangentMirrorTest.glb", "normal map"),
         ("Cameras.gltf", "orthographic camera"),
+        ("CornellBox.glb", "vertex colours"),
     ];
     for file in &files {
         let name = file.file_name().unwrap().to_str().unwrap();

@@ -26,6 +26,11 @@ pub struct TriangleMesh {
     pub indices: Vec<[u32; 3]>,
     /// Material index per triangle (into `SceneDescription::materials`).
     pub material: Vec<u32>,
+    /// Tangents of each triangle's three corners (xyz, w = bitangent sign,
+    /// glTF §3.7.2.1) where its material has a normal map: empty when no
+    /// triangle of the mesh has one, else one entry per triangle (zero for
+    /// the triangles without). Given by TANGENT or generated (MikkTSpace).
+    pub tangents: Vec<[Vec4; 3]>,
 }
 
 /// glTF 2.0 metallic-roughness material with the extensions radcache reads.
@@ -44,6 +49,9 @@ pub struct Material {
     /// emissiveFactor × KHR_materials_emissive_strength (radiance, linear RGB).
     pub emissive: Rgb,
     pub emissive_texture: Option<TextureRef>,
+    /// normalTexture (tangent space, linear RGB) and its `scale`.
+    pub normal_texture: Option<TextureRef>,
+    pub normal_scale: f32,
     /// KHR_materials_specular specularFactor (default 1).
     pub specular_factor: f32,
     /// KHR_materials_specular specularTexture (factor in A).
@@ -78,6 +86,8 @@ impl Default for Material {
             metallic_roughness_texture: None,
             emissive: Rgb::ZERO,
             emissive_texture: None,
+            normal_texture: None,
+            normal_scale: 1.0,
             specular_factor: 1.0,
             specular_texture: None,
             specular_color: Rgb::ONE,

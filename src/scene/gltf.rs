@@ -65,8 +65,15 @@
 //!   reader touches it, so short or malformed files give a [`SceneError`],
 //!   never a panic or a silently truncated mesh.
 //!
+//! - Normal maps: `normalTexture` (linear, its `scale` and KHR_texture_transform)
+//!   with corner tangents per triangle (`TriangleMesh::tangents`): TANGENT when
+//!   given with NORMAL, else MikkTSpace (`bevy_mikktspace`) over the normals
+//!   (flat ones without NORMAL, whose TANGENT the spec says to ignore) and
+//!   TEXCOORD_0, in the primitive's own space, then transformed like the
+//!   geometry (w flips under a mirror). The hit's frame: [`super::normal_map`].
+//!
 //! # Not supported
-//! Normal, occlusion and clearcoat maps; TEXCOORD sets ≥ 1 (a [`TextureRef`]
+//! Occlusion (read, ignored: baked lighting) and clearcoat maps; TEXCOORD sets ≥ 1 (a [`TextureRef`]
 //! keeps the set number but the mesh stores TEXCOORD_0 only); vertex colours;
 //! morph targets (the base geometry is loaded; `weights` animation channels
 //! are skipped and counted) and skins (meshes are placed by
@@ -759,6 +766,8 @@ impl Loader<'_> {
         out.metallic_roughness_texture =
             self.texture_ref(pbr.metallic_roughness_texture(), false, &what)?;
         out.emissive_texture = self.texture_ref(material.emissive_texture(), true, &what)?;
+        (out.normal_texture, out.normal_scale) =
+            self.normal_texture_ref(material.normal_texture(), &what)?;
         if let Some(specular) = material.specular() {
             out.specular_factor = specular.specular_factor();
             out.specular_texture = self.texture_ref(specular.specular_texture(), false, &what)?;
@@ -820,6 +829,43 @@ impl Loader<'_> {
             rotation,
             Vec2::from(scale),
         )))
+    }
+
+    /// The normalTexture reference (linear) and its `scale`; its
+    /// KHR_texture_transform read from the JSON (the gltf crate exposes
+    /// none for normal textures).
+    fn normal_texture_ref(
+        &mut self,
+        normal: Option<gltf::material::NormalTexture>,
+        material: &str,
+    ) -> Result<(Option<TextureRef>, f32), SceneError> {
+        let Some(normal) = normal else {
+            return Ok((None, 1.0));
+        };
+        let id = self.texture(&normal.texture(), false, material)?;
+        let transform = normal.extension_value("KHR_texture_transform");
+        let pair = |key: &str, default: [f32; 2]| {
+            transform
+                .and_then(|t| t.get(key))
+                .and_then(|v| serde_json::from_value::<[f32; 2]>(v.clone()).ok())
+                .unwrap_or(default)
+        };
+        let rotation = transform
+            .and_then(|t| t.get("rotation"))
+            .and_then(serde_json::Value::as_f64)
+            .unwrap_or(0.0) as f32;
+        let texcoord = transform
+            .and_then(|t| t.get("texCoord"))
+            .and_then(serde_json::Value::as_u64)
+            .map_or(normal.tex_coord(), |t| t.min(u32::MAX as u64) as u32);
+        let reference = TextureRef::with_transform(
+            id,
+            texcoord,
+            Vec2::from(pair("offset", [0.0; 2])),
+            rotation,
+            Vec2::from(pair("scale", [1.0; 2])),
+        );
+        Ok((Some(reference), normal.scale()))
     }
 
     /// Index into `scene.textures` of (glTF texture, colour space), decoding it if new.
@@ -1180,7 +1226,12 @@ impl Loader<'_> {
         }
 
         // Read the attributes, each bounds-checked before the reader runs.
-        let mut attributes = read_attributes(primitive, self.buffers).map_err(error)?;
+        let material = self.material_index(primitive);
+        let normal_mapped = self.scene.materials[material as usize]
+            .normal_texture
+            .is_some();
+        let mut attributes =
+            read_attributes(primitive, self.buffers, normal_mapped).map_err(error)?;
         // Triangle list from the indices (checked) and the mode.
         let vertex_count = attributes.positions.len();
         let indices = match attributes.indices.take() {
@@ -1197,11 +1248,17 @@ impl Loader<'_> {
             )));
         }
         let triangles = assemble_triangles(primitive.mode(), &indices).map_err(error)?;
+        // Tangent frames of a normal-mapped primitive, in its own space.
+        let tangents = if normal_mapped {
+            corner_tangents(&attributes, &triangles).map_err(error)?
+        } else {
+            None
+        };
         // World space, degenerate triangles dropped, counter-clockwise kept.
-        let geometry = WorldPrimitive::new(attributes, &triangles, world).map_err(error)?;
+        let geometry =
+            WorldPrimitive::new(attributes, &triangles, tangents, world).map_err(error)?;
         self.scene.stats.degenerate_triangles_skipped += triangles.len() - geometry.triangles.len();
         // Append to the scene mesh.
-        let material = self.material_index(primitive);
         let target = match shared {
             None => &mut self.scene.mesh,
             Some(i) => &mut self.scene.meshes[i],
@@ -1209,6 +1266,84 @@ impl Loader<'_> {
         geometry.append_to(target, material).map_err(error)?;
         Ok(())
     }
+}
+
+/// Corner tangents of a normal-mapped primitive's `triangles`, in the
+/// primitive's space: TANGENT when the file gives it with NORMAL, else
+/// MikkTSpace (glTF 2.0 §3.7.2.1: a primitive without NORMAL gets flat
+/// normals and its TANGENT is ignored) over the vertex normals (or the flat
+/// ones) and TEXCOORD_0. `None` without TEXCOORD_0 (nothing to map).
+fn corner_tangents(
+    attributes: &Attributes,
+    triangles: &[[u32; 3]],
+) -> Result<Option<Vec<[Vec4; 3]>>, String> {
+    let Some(uvs) = &attributes.uvs else {
+        return Ok(None);
+    };
+    if let (Some(_), Some(t)) = (&attributes.normals, &attributes.tangents) {
+        return Ok(Some(
+            triangles
+                .iter()
+                .map(|idx| idx.map(|i| t[i as usize]))
+                .collect(),
+        ));
+    }
+    struct Faces<'a> {
+        positions: &'a [Vec3],
+        normals: Option<&'a [Vec3]>,
+        uvs: &'a [Vec2],
+        triangles: &'a [[u32; 3]],
+        out: Vec<[Vec4; 3]>,
+    }
+    impl bevy_mikktspace::Geometry for Faces<'_> {
+        fn num_faces(&self) -> usize {
+            self.triangles.len()
+        }
+        fn num_vertices_of_face(&self, _: usize) -> usize {
+            3
+        }
+        fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+            self.positions[self.triangles[face][vert] as usize].to_array()
+        }
+        fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+            match self.normals {
+                Some(n) => n[self.triangles[face][vert] as usize].to_array(),
+                None => face_normal(self.positions, self.triangles[face]).to_array(),
+            }
+        }
+        fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+            self.uvs[self.triangles[face][vert] as usize].to_array()
+        }
+        fn set_tangent(
+            &mut self,
+            tangent: Option<bevy_mikktspace::TangentSpace>,
+            face: usize,
+            vert: usize,
+        ) {
+            // No frame (a degenerate face alone): zero, shaded unmapped.
+            // w negated: MikkTSpace's bitangent follows +v, but glTF's v runs
+            // down the image while a normal map's green runs up it (the sign
+            // Blender's exporter writes into TANGENT, and three.js's
+            // `negateSign` for glTF); checked against NormalTangentMirrorTest's
+            // own TANGENTs in tests/normal_maps.rs.
+            self.out[face][vert] = tangent.map_or(Vec4::ZERO, |t| {
+                let [x, y, z, w] = t.tangent_encoded();
+                Vec4::new(x, y, z, -w)
+            });
+        }
+    }
+    let mut faces = Faces {
+        positions: &attributes.positions,
+        normals: attributes.normals.as_deref(),
+        uvs,
+        triangles,
+        out: vec![[Vec4::ZERO; 3]; triangles.len()],
+    };
+    // The crate's algorithm indexes its own arrays: a panic is an error here.
+    crate::limits::contain_panic(|| bevy_mikktspace::generate_tangents(&mut faces))
+        .map_err(|panic| format!("MikkTSpace tangent generation panicked: {panic}"))?
+        .map_err(|e| format!("MikkTSpace tangent generation failed: {e}"))?;
+    Ok(Some(faces.out))
 }
 
 /// Unit normal of a stored triangle from its counter-clockwise winding.
@@ -1225,6 +1360,8 @@ struct WorldPrimitive {
     uvs: Option<Vec<Vec2>>,
     /// Non-degenerate triangles, counter-clockwise in world space.
     triangles: Vec<[u32; 3]>,
+    /// Corner tangents of `triangles` (world), for a normal-mapped primitive.
+    tangents: Option<Vec<[Vec4; 3]>>,
 }
 
 impl WorldPrimitive {
@@ -1234,6 +1371,7 @@ impl WorldPrimitive {
     fn new(
         attributes: Attributes,
         triangles: &[[u32; 3]],
+        tangents: Option<Vec<[Vec4; 3]>>,
         world: &Affine3A,
     ) -> Result<WorldPrimitive, String> {
         let positions: Vec<Vec3> = attributes
@@ -1257,13 +1395,25 @@ impl WorldPrimitive {
         });
         let corner = |i: u32| positions.get(i as usize).copied();
         let mut kept = Vec::with_capacity(triangles.len());
-        for &[a, b, c] in triangles {
+        let mut kept_tangents = tangents.as_ref().map(|_| Vec::new());
+        // A tangent is a surface direction: it maps by the linear part; a
+        // mirroring transform reverses the frame's handedness, so w flips too.
+        let to_world = |t: Vec4| {
+            let xyz = (linear * t.truncate()).normalize_or_zero();
+            xyz.extend(if flip { -t.w } else { t.w })
+        };
+        for (k, &[a, b, c]) in triangles.iter().enumerate() {
             let [a, b, c] = if flip { [a, c, b] } else { [a, b, c] };
             let (Some(pa), Some(pb), Some(pc)) = (corner(a), corner(b), corner(c)) else {
                 return Err("index out of range".into());
             };
             if a != b && b != c && a != c && !is_degenerate(pa, pb, pc) {
                 kept.push([a, b, c]);
+                if let (Some(out), Some(t)) = (kept_tangents.as_mut(), tangents.as_ref()) {
+                    let [ta, tb, tc] = t[k];
+                    let corners = if flip { [ta, tc, tb] } else { [ta, tb, tc] };
+                    out.push(corners.map(to_world));
+                }
             }
         }
         Ok(WorldPrimitive {
@@ -1271,6 +1421,7 @@ impl WorldPrimitive {
             normals,
             uvs: attributes.uvs,
             triangles: kept,
+            tangents: kept_tangents,
         })
     }
 
@@ -1333,6 +1484,18 @@ impl WorldPrimitive {
                     mesh.material.push(material);
                 }
             }
+        }
+        // Tangents stay one entry per triangle once any triangle has them.
+        let before = mesh.indices.len() - self.triangles.len();
+        match &self.tangents {
+            Some(t) => {
+                mesh.tangents.resize(before, [Vec4::ZERO; 3]);
+                mesh.tangents.extend_from_slice(t);
+            }
+            None if !mesh.tangents.is_empty() => {
+                mesh.tangents.resize(mesh.indices.len(), [Vec4::ZERO; 3]);
+            }
+            None => {}
         }
         Ok(())
     }
@@ -1552,14 +1715,18 @@ struct Attributes {
     positions: Vec<Vec3>,
     normals: Option<Vec<Vec3>>,
     uvs: Option<Vec<Vec2>>,
+    /// TANGENT (xyz, w = bitangent sign), read for normal-mapped primitives.
+    tangents: Option<Vec<Vec4>>,
     indices: Option<Vec<u32>>,
 }
 
-/// Read POSITION, NORMAL, TEXCOORD_0 and the indices with the gltf crate's
-/// reader after [`check_accessor`]; check counts and finiteness.
+/// Read POSITION, NORMAL, TEXCOORD_0, TANGENT (when `tangents`) and the
+/// indices with the gltf crate's reader after [`check_accessor`]; check
+/// counts and finiteness.
 fn read_attributes(
     primitive: &gltf::Primitive,
     buffers: &[gltf::buffer::Data],
+    tangents: bool,
 ) -> Result<Attributes, String> {
     let position_accessor = primitive
         .get(&Semantic::Positions)
@@ -1582,6 +1749,10 @@ fn read_attributes(
             &[DataType::F32, DataType::U8, DataType::U16],
             Dimensions::Vec2,
         )?;
+    }
+    let tangent_accessor = primitive.get(&Semantic::Tangents).filter(|_| tangents);
+    if let Some(accessor) = &tangent_accessor {
+        check_accessor(accessor, "TANGENT", &[DataType::F32], Dimensions::Vec4)?;
     }
     let index_accessor = primitive.indices();
     if let Some(accessor) = &index_accessor {
@@ -1666,6 +1837,25 @@ fn read_attributes(
         }
         None => None,
     };
+    let tangents = match &tangent_accessor {
+        Some(accessor) => {
+            same_count("TANGENT", accessor)?;
+            let tangents: Vec<Vec4> = reader
+                .read_tangents()
+                .into_iter()
+                .flatten()
+                .map(Vec4::from)
+                .collect();
+            complete("TANGENT", accessor, tangents.len())?;
+            if let Some((vertex, value)) = first_non_finite(&tangents, Vec4::is_finite) {
+                return Err(format!(
+                    "TANGENT of vertex {vertex} is not finite ({value})"
+                ));
+            }
+            Some(tangents)
+        }
+        None => None,
+    };
     let indices = match &index_accessor {
         Some(accessor) => {
             let indices: Vec<u32> = reader
@@ -1682,6 +1872,7 @@ fn read_attributes(
         positions,
         normals,
         uvs,
+        tangents,
         indices,
     })
 }

@@ -36,10 +36,20 @@ pub fn unsupported(document: &gltf::Document) -> Vec<String> {
     // (how many, one, many, what radcache does)
     let features = [
         (
-            material_count(&|m| m.normal_texture.is_some()),
-            "material with a normal map (normalTexture)",
-            "materials with normal maps (normalTexture)",
-            "ignored, shaded with the vertex normals",
+            primitive_count(&|p| {
+                let mapped = p
+                    .material
+                    .and_then(|m| materials.get(m.value()))
+                    .is_some_and(|m| m.normal_texture.is_some());
+                let uv = p
+                    .attributes
+                    .keys()
+                    .any(|k| matches!(k, Checked::Valid(Semantic::TexCoords(0))));
+                mapped && !uv
+            }),
+            "normal-mapped primitive without TEXCOORD_0",
+            "normal-mapped primitives without TEXCOORD_0",
+            "shaded with the vertex normals",
         ),
         (
             material_count(&|m| !matches!(m.alpha_mode, Checked::Valid(AlphaMode::Opaque))),

@@ -12,13 +12,14 @@ mod gltf_features;
 pub mod lighting;
 pub mod lights;
 pub mod material;
+pub mod normal_map;
 pub mod texture;
 pub mod toml_scene;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use glam::{Affine3A, Mat3, Mat3A, Vec2, Vec3, Vec3A};
+use glam::{Affine3A, Mat3, Mat3A, Vec2, Vec3, Vec3A, Vec4};
 
 use crate::accel::{Accel, InstanceRef, MeshRef};
 use crate::color::Rgb;
@@ -584,16 +585,56 @@ impl Scene {
             }
         };
         let ns = ns.try_normalize().unwrap_or(ng);
+        let material = mesh.material[local];
+        let mut shading = Frame::from_normal_tangent(ns, edge);
+        if !mesh.tangents.is_empty() {
+            let hit = (local, material, h.b1, h.b2);
+            if let Some(mapped) = self.mapped_frame(mesh, inst, hit, ns, ng, uv, ray) {
+                shading = mapped;
+            }
+        }
         Some(SurfaceHit {
             p,
             ng,
-            shading: Frame::from_normal_tangent(ns, edge),
+            shading,
             uv,
             t: h.t,
             triangle: h.triangle,
-            material: mesh.material[local],
+            material,
             front_face: ray.dir.dot(ng) < 0.0,
         })
+    }
+
+    /// The normal-mapped shading frame of a hit on triangle `local` of `mesh`
+    /// (`normal_map` module doc), if its material has a normal map and the
+    /// triangle a tangent frame.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn mapped_frame(
+        &self,
+        mesh: &TriangleMesh,
+        inst: Option<&Instance>,
+        (local, material, b1, b2): (usize, u32, f32, f32),
+        ns: Vec3,
+        ng: Vec3,
+        uv: Vec2,
+        ray: &Ray,
+    ) -> Option<Frame> {
+        let m = &self.materials[material as usize];
+        let texture = m.normal_texture.as_ref()?;
+        let [t0, t1, t2] = mesh.tangents[local];
+        let mut tangent = (t0 * (1.0 - b1 - b2) + t1 * b1 + t2 * b2).truncate();
+        let mut w = if t0.w < 0.0 { -1.0 } else { 1.0 };
+        if let Some(i) = inst {
+            tangent = i.world_from_object.transform_vector3(tangent);
+            if i.normal_matrix.determinant() < 0.0 {
+                w = -w;
+            }
+        }
+        let texel = texture.sample(&self.textures, uv).truncate();
+        let n = normal_map::mapped_normal(ns, tangent, w, texel, m.normal_scale)?;
+        let n = normal_map::corrected(n, ns, ng, -ray.dir);
+        Some(Frame::from_normal_tangent(n, tangent))
     }
 
     /// True if anything blocks `ray` before its `tmax`.
@@ -660,6 +701,27 @@ fn append_transformed(mesh: &mut TriangleMesh, object: &TriangleMesh, world: &Af
         }
     }));
     mesh.material.extend_from_slice(&object.material);
+    // Corner tangents: by the linear part, w flipped by a mirror (gltf.rs).
+    let added = object.indices.len();
+    if !object.tangents.is_empty() {
+        mesh.tangents
+            .resize(mesh.indices.len() - added, [Vec4::ZERO; 3]);
+        let to_world = |t: Vec4| {
+            let xyz = (linear * t.truncate()).normalize_or_zero();
+            xyz.extend(if flip { -t.w } else { t.w })
+        };
+        mesh.tangents
+            .extend(object.tangents.iter().map(|&[a, b, c]| {
+                let t = [a, b, c].map(to_world);
+                if flip {
+                    [t[0], t[2], t[1]]
+                } else {
+                    t
+                }
+            }));
+    } else if !mesh.tangents.is_empty() {
+        mesh.tangents.resize(mesh.indices.len(), [Vec4::ZERO; 3]);
+    }
 }
 
 /// World-space triangles whose material emits, with their ids.

@@ -279,6 +279,9 @@ fn add_quad(desc: &mut SceneDescription, c: Vec3, u: Vec3, v: Vec3, radiance: Rg
     mesh.indices.push([base, base + 1, base + 2]);
     mesh.indices.push([base, base + 2, base + 3]);
     mesh.material.extend([material, material]);
+    if !mesh.tangents.is_empty() {
+        mesh.tangents.resize(mesh.indices.len(), [Vec4::ZERO; 3]);
+    }
     desc.stats.triangles += 2;
 }
 

@@ -381,6 +381,11 @@ fn glb_seeds() -> Vec<Seed> {
                 "normal_tangent",
                 "gltf/NormalTangentTest/glTF-Binary/NormalTangentTest.glb",
             ),
+            // TANGENT given (the other one's tangents are generated).
+            (
+                "normal_tangent_mirror",
+                "gltf/NormalTangentMirrorTest/glTF-Binary/NormalTangentMirrorTest.glb",
+            ),
             (
                 "box_animated",
                 "gltf/BoxAnimated/glTF-Binary/BoxAnimated.glb",
