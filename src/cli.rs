@@ -224,6 +224,10 @@ pub struct RenderOptions {
     /// Allow glTF buffer and image URIs outside the scene's folder.
     #[arg(long)]
     pub allow_external_uris: bool,
+    /// Refuse a scene that uses a glTF feature radcache does not render as
+    /// meant (each one otherwise a `warning:` line).
+    #[arg(long)]
+    pub strict: bool,
     /// Both caches: quality κ of the interpolation metric — a record serves points
     /// where κ × its error is below 1, so larger κ means smaller supports R/κ and
     /// more records (the final pass uses 0.7 κ).

@@ -318,6 +318,33 @@ fn every_sample_asset_renders_visibly() {
                 );
             }
         }
+        // --strict turns the warnings into one error naming the file.
+        let strict = radcache(&[
+            "render",
+            file.to_str().unwrap(),
+            "--integrator",
+            "path",
+            "--spp",
+            "1",
+            "--width",
+            "8",
+            "-o",
+            dir.join("strict.exr").to_str().unwrap(),
+            "--strict",
+        ]);
+        assert_eq!(
+            strict.status.success(),
+            warnings.is_empty(),
+            "{name}: {}",
+            stderr(&strict)
+        );
+        if !warnings.is_empty() {
+            let e = stderr(&strict);
+            assert!(
+                e.contains("--strict") && e.contains(name) && e.lines().count() == 1,
+                "{e}"
+            );
+        }
     }
 }
 

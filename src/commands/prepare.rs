@@ -111,6 +111,15 @@ pub fn prepare(scene_path: &Path, options: &RenderOptions) -> Result<Prepared, E
         },
         environment,
     )?;
+    if options.strict && !scene.unsupported.is_empty() {
+        return Err(Error::File {
+            path: scene_path.to_path_buf(),
+            message: format!(
+                "--strict: uses what radcache does not support: {}",
+                scene.unsupported.join("; ")
+            ),
+        });
+    }
     let load_seconds = start.elapsed().as_secs_f64();
 
     // Height from the camera's aspect ratio when not given.
