@@ -46,6 +46,8 @@ pub struct SurfaceHit {
     /// Shading frame around the interpolated vertex normal (world).
     pub shading: Frame,
     pub uv: Vec2,
+    /// Interpolated COLOR_0 (1 without), multiplying the base colour.
+    pub color: Vec3,
     /// Ray parameter of the hit.
     pub t: f32,
     /// Index into the scene's triangle list.

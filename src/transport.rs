@@ -348,7 +348,7 @@ where
         // Local shading frame; double-sided materials face the incoming ray.
         let (frame, ng) = shading_frame(&hit, material.double_sided);
         let wo = frame.to_local(-ray.dir);
-        let brdf = material.brdf_at(&scene.textures, hit.uv);
+        let brdf = material.brdf_at_color(&scene.textures, hit.uv, hit.color);
         let vertex = Vertex {
             hit: &hit,
             frame,

@@ -254,10 +254,7 @@ fn every_sample_asset_renders_visibly() {
     let dir = temp_dir("lighting-samples");
     // Features the samples are known to use (data folder README): each must
     // be named in a warning line.
-    let expected_warnings = [
-        ("Cameras.gltf", "orthographic camera"),
-        ("CornellBox.glb", "vertex colours"),
-    ];
+    let expected_warnings = [("Cameras.gltf", "orthographic camera")];
     for file in &files {
         let name = file.file_name().unwrap().to_str().unwrap();
         let stats = dir.join(format!("{name}.json"));

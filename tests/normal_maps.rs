@@ -48,6 +48,21 @@ fn plane_gltf(
     tangent: Option<[f32; 4]>,
     map: Option<[u8; 3]>,
 ) -> PathBuf {
+    plane_gltf_coloured(dir, name, normal, u_sign, tangent, map, None, [1.0; 3])
+}
+
+/// [`plane_gltf`] with COLOR_0 `color` at every vertex and baseColorFactor `base`.
+#[allow(clippy::too_many_arguments)]
+fn plane_gltf_coloured(
+    dir: &Path,
+    name: &str,
+    normal: Vec3,
+    u_sign: f32,
+    tangent: Option<[f32; 4]>,
+    map: Option<[u8; 3]>,
+    color: Option<[f32; 3]>,
+    base: [f32; 3],
+) -> PathBuf {
     let positions = [
         [-2.0f32, 0.0, -2.0],
         [2.0, 0.0, -2.0],
@@ -77,6 +92,7 @@ fn plane_gltf(
     let tex = push(f32s(&uvs.concat()));
     let idx = push(indices.iter().flat_map(|i| i.to_le_bytes()).collect());
     let tan = tangent.map(|t| push(f32s(&[t; 4].concat())));
+    let col = color.map(|c| push(f32s(&[c; 4].concat())));
     let mut accessors = vec![
         serde_json::json!({"bufferView": pos, "componentType": 5126, "count": 4, "type": "VEC3",
                            "min": [-2.0, 0.0, -2.0], "max": [2.0, 0.0, 2.0]}),
@@ -89,9 +105,16 @@ fn plane_gltf(
         accessors.push(
             serde_json::json!({"bufferView": v, "componentType": 5126, "count": 4, "type": "VEC4"}),
         );
-        attributes["TANGENT"] = serde_json::json!(4);
+        attributes["TANGENT"] = serde_json::json!(accessors.len() - 1);
     }
-    let mut material = serde_json::json!({"pbrMetallicRoughness": {"metallicFactor": 1.0, "roughnessFactor": 0.3}});
+    if let Some(v) = col {
+        accessors.push(
+            serde_json::json!({"bufferView": v, "componentType": 5126, "count": 4, "type": "VEC3"}),
+        );
+        attributes["COLOR_0"] = serde_json::json!(accessors.len() - 1);
+    }
+    let mut material = serde_json::json!({"pbrMetallicRoughness": {"metallicFactor": 1.0, "roughnessFactor": 0.3,
+        "baseColorFactor": [base[0], base[1], base[2], 1.0]}});
     let mut root = serde_json::json!({
         "asset": {"version": "2.0"},
         "extensionsUsed": ["KHR_lights_punctual"],
@@ -298,4 +321,58 @@ fn mikktspace_reproduces_the_files_own_tangents() {
         aligned as f64 >= 0.95 * corners as f64,
         "tangent direction: {aligned} of {corners}"
     );
+}
+
+/// COLOR_0 multiplies the base colour (glTF 2.0 §3.7.2.1): a plane whose
+/// vertices carry colour c under a white base renders like the plane whose
+/// baseColorFactor is c in the path tracer; the radiance cache serves it too
+/// (as a textured material).
+#[test]
+fn vertex_colours_multiply_the_base_colour() {
+    let dir = temp_dir("vertex-colours");
+    let c = [0.8, 0.3, 0.1];
+    let coloured = plane_gltf_coloured(
+        &dir,
+        "coloured",
+        Vec3::Y,
+        1.0,
+        None,
+        None,
+        Some(c),
+        [1.0; 3],
+    );
+    let factor = plane_gltf_coloured(&dir, "factor", Vec3::Y, 1.0, None, None, None, c);
+    let options = SceneOptions::default();
+    let a = radcache::scene::load(&coloured, &options, None).unwrap();
+    let b = radcache::scene::load(&factor, &options, None).unwrap();
+    assert!(a.materials[0].vertex_colors && !b.materials[0].vertex_colors);
+    assert!(a.unsupported.is_empty(), "{:?}", a.unsupported);
+    for integrator in [
+        radcache::settings::IntegratorKind::Path,
+        radcache::settings::IntegratorKind::RadianceCache,
+    ] {
+        let settings = radcache::settings::RenderSettings {
+            width: 24,
+            height: 24,
+            spp: 8,
+            integrator,
+            ..Default::default()
+        };
+        let render = |s: &Scene| {
+            let camera = s.camera(None, 24, 24).unwrap();
+            radcache::integrators::render_with(s, &camera, &settings, false).image
+        };
+        let (ia, ib) = (render(&a), render(&b));
+        if integrator == radcache::settings::IntegratorKind::Path {
+            // Interpolating a constant colour rounds (c·b0 + c·b1 + c·b2 ≠ c in
+            // f32): 1e-7 relative, relMSE ≪ 1e-6 unless a path diverges.
+            let m = radcache::compare::compare(&ia, &ib).unwrap();
+            assert!(m.relmse <= 1e-6, "path tracer: {m}");
+        } else {
+            // Different shading modes (the coloured metal is path traced past
+            // the camera vertex, the plain one cached): equal up to noise.
+            let m = radcache::compare::compare(&ia, &ib).unwrap();
+            assert!((m.lum_ratio - 1.0).abs() < 0.05, "radiance cache: {m}");
+        }
+    }
 }

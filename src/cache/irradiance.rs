@@ -384,7 +384,7 @@ fn visit_pixel<E>(
     let material = &scene.materials[hit.material as usize];
     let (frame, ng) = shading_frame(&hit, material.double_sided);
     let wo = frame.to_local(-ray.dir);
-    let brdf = material.brdf_at(&scene.textures, hit.uv);
+    let brdf = material.brdf_at_color(&scene.textures, hit.uv, hit.color);
     if brdf.lambertian_part(wo).is_none() {
         return;
     }

@@ -743,7 +743,7 @@ fn visit_pixel<E>(
     }
     // Not cached here: follow BRDF samples to the surfaces it reflects.
     let wo = frame.to_local(-ray.dir);
-    let brdf = material.brdf_at(&scene.textures, hit.uv);
+    let brdf = material.brdf_at_color(&scene.textures, hit.uv, hit.color);
     // Angle of one pixel at the image centre (for the depth-2 footprint).
     let pixel_angle = footprint / hit.t.max(1e-6);
     for probe in 0..ctx.probes {

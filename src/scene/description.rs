@@ -31,6 +31,10 @@ pub struct TriangleMesh {
     /// triangle of the mesh has one, else one entry per triangle (zero for
     /// the triangles without). Given by TANGENT or generated (MikkTSpace).
     pub tangents: Vec<[Vec4; 3]>,
+    /// COLOR_0 (linear RGB) per vertex, multiplying the base colour: empty
+    /// when no primitive of the mesh has one, else one per vertex (1 for the
+    /// vertices of primitives without).
+    pub colors: Vec<Vec3>,
 }
 
 /// glTF 2.0 metallic-roughness material with the extensions radcache reads.
@@ -52,6 +56,9 @@ pub struct Material {
     /// normalTexture (tangent space, linear RGB) and its `scale`.
     pub normal_texture: Option<TextureRef>,
     pub normal_scale: f32,
+    /// Some primitive using the material has COLOR_0 (its BRDF then varies
+    /// over the surface, as with a texture).
+    pub vertex_colors: bool,
     /// KHR_materials_specular specularFactor (default 1).
     pub specular_factor: f32,
     /// KHR_materials_specular specularTexture (factor in A).
@@ -88,6 +95,7 @@ impl Default for Material {
             emissive_texture: None,
             normal_texture: None,
             normal_scale: 1.0,
+            vertex_colors: false,
             specular_factor: 1.0,
             specular_texture: None,
             specular_color: Rgb::ONE,

@@ -87,6 +87,19 @@ fn hash(scene: &Scene, domain: &str, geometry: bool) -> String {
         h.words(m.uvs.iter().map(|uv| uv.to_array().map(f32::to_bits)));
         h.words(m.indices.iter().copied());
         h.words(m.material.iter().map(|&i| [i]));
+        // Hashed only where present, so other scenes keep their fingerprints.
+        if !m.tangents.is_empty() {
+            h.words(m.tangents.iter().map(|corners| {
+                let mut w = [0u32; 12];
+                for (k, v) in corners.iter().enumerate() {
+                    w[4 * k..4 * k + 4].copy_from_slice(&v.to_array().map(f32::to_bits));
+                }
+                w
+            }));
+        }
+        if !m.colors.is_empty() {
+            h.words(m.colors.iter().map(|c| c.to_array().map(f32::to_bits)));
+        }
     };
     mesh(&scene.mesh);
     // Shared meshes and placements (absent, and so not hashed, in scenes

@@ -74,7 +74,8 @@
 //!
 //! # Not supported
 //! Occlusion (read, ignored: baked lighting) and clearcoat maps; TEXCOORD sets ≥ 1 (a [`TextureRef`]
-//! keeps the set number but the mesh stores TEXCOORD_0 only); vertex colours;
+//! keeps the set number but the mesh stores TEXCOORD_0 only); COLOR_n for n ≥ 1
+//! (COLOR_0 multiplies the base colour, `TriangleMesh::colors`);
 //! morph targets (the base geometry is loaded; `weights` animation channels
 //! are skipped and counted) and skins (meshes are placed by
 //! their node transform, in bind pose); alpha modes (MASK/BLEND are loaded as
@@ -1232,6 +1233,18 @@ impl Loader<'_> {
             .is_some();
         let mut attributes =
             read_attributes(primitive, self.buffers, normal_mapped).map_err(error)?;
+        // All-white COLOR_0 (exporters write it by default) changes nothing:
+        // dropped, so the material stays untextured for the radiance cache.
+        if attributes
+            .colors
+            .as_ref()
+            .is_some_and(|c| c.iter().all(|&v| v == Vec3::ONE))
+        {
+            attributes.colors = None;
+        }
+        if attributes.colors.is_some() {
+            self.scene.materials[material as usize].vertex_colors = true;
+        }
         // Triangle list from the indices (checked) and the mode.
         let vertex_count = attributes.positions.len();
         let indices = match attributes.indices.take() {
@@ -1358,6 +1371,7 @@ struct WorldPrimitive {
     /// Unit normals (zero where the file's normal was zero), `None` without NORMAL.
     normals: Option<Vec<Vec3>>,
     uvs: Option<Vec<Vec2>>,
+    colors: Option<Vec<Vec3>>,
     /// Non-degenerate triangles, counter-clockwise in world space.
     triangles: Vec<[u32; 3]>,
     /// Corner tangents of `triangles` (world), for a normal-mapped primitive.
@@ -1420,6 +1434,7 @@ impl WorldPrimitive {
             positions,
             normals,
             uvs: attributes.uvs,
+            colors: attributes.colors,
             triangles: kept,
             tangents: kept_tangents,
         })
@@ -1446,8 +1461,23 @@ impl WorldPrimitive {
             return Err("the scene has more than 2³² vertices".into());
         }
         let base = base as u32;
+        let color = |i: u32| {
+            self.colors
+                .as_ref()
+                .and_then(|c| c.get(i as usize).copied())
+                .unwrap_or(Vec3::ONE)
+        };
+        // Colours stay one per vertex once any vertex has one.
+        if self.colors.is_some() {
+            mesh.colors.resize(base as usize, Vec3::ONE);
+        }
+        let colored = self.colors.is_some() || !mesh.colors.is_empty();
         match &self.normals {
             Some(normals) => {
+                if colored {
+                    mesh.colors
+                        .extend((0..self.positions.len() as u32).map(color));
+                }
                 mesh.positions.extend_from_slice(&self.positions);
                 mesh.normals.extend_from_slice(normals);
                 mesh.uvs.extend((0..self.positions.len() as u32).map(uv));
@@ -1480,6 +1510,9 @@ impl WorldPrimitive {
                     let face = face_normal(&mesh.positions, [first, first + 1, first + 2]);
                     mesh.normals.extend_from_slice(&[face; 3]);
                     mesh.uvs.extend([a, b, c].map(uv));
+                    if colored {
+                        mesh.colors.extend([a, b, c].map(color));
+                    }
                     mesh.indices.push([first, first + 1, first + 2]);
                     mesh.material.push(material);
                 }
@@ -1717,6 +1750,8 @@ struct Attributes {
     uvs: Option<Vec<Vec2>>,
     /// TANGENT (xyz, w = bitangent sign), read for normal-mapped primitives.
     tangents: Option<Vec<Vec4>>,
+    /// COLOR_0 as linear RGB (alpha dropped: alpha modes are not rendered).
+    colors: Option<Vec<Vec3>>,
     indices: Option<Vec<u32>>,
 }
 
@@ -1749,6 +1784,12 @@ fn read_attributes(
             &[DataType::F32, DataType::U8, DataType::U16],
             Dimensions::Vec2,
         )?;
+    }
+    let color_accessor = primitive.get(&Semantic::Colors(0));
+    if let Some(accessor) = &color_accessor {
+        let types = [DataType::F32, DataType::U8, DataType::U16];
+        check_accessor(accessor, "COLOR_0", &types, Dimensions::Vec3)
+            .or_else(|_| check_accessor(accessor, "COLOR_0", &types, Dimensions::Vec4))?;
     }
     let tangent_accessor = primitive.get(&Semantic::Tangents).filter(|_| tangents);
     if let Some(accessor) = &tangent_accessor {
@@ -1837,6 +1878,25 @@ fn read_attributes(
         }
         None => None,
     };
+    let colors = match &color_accessor {
+        Some(accessor) => {
+            same_count("COLOR_0", accessor)?;
+            let colors: Vec<Vec3> = reader
+                .read_colors(0)
+                .into_iter()
+                .flat_map(|c| c.into_rgb_f32())
+                .map(Vec3::from)
+                .collect();
+            complete("COLOR_0", accessor, colors.len())?;
+            if let Some((vertex, value)) = first_non_finite(&colors, Vec3::is_finite) {
+                return Err(format!(
+                    "COLOR_0 of vertex {vertex} is not finite ({value})"
+                ));
+            }
+            Some(colors)
+        }
+        None => None,
+    };
     let tangents = match &tangent_accessor {
         Some(accessor) => {
             same_count("TANGENT", accessor)?;
@@ -1873,6 +1933,7 @@ fn read_attributes(
         normals,
         uvs,
         tangents,
+        colors,
         indices,
     })
 }

@@ -77,11 +77,11 @@ pub fn unsupported(document: &gltf::Document) -> Vec<String> {
             primitive_count(&|p| {
                 p.attributes
                     .keys()
-                    .any(|k| matches!(k, Checked::Valid(Semantic::Colors(_))))
+                    .any(|k| matches!(k, Checked::Valid(Semantic::Colors(n)) if *n > 0))
             }),
-            "primitive with vertex colours (COLOR_n)",
-            "primitives with vertex colours (COLOR_n)",
-            "ignored",
+            "primitive with a second vertex colour set (COLOR_1 or higher)",
+            "primitives with second vertex colour sets (COLOR_1 or higher)",
+            "ignored (COLOR_0 is used)",
         ),
         (
             primitive_count(&|p| p.targets.as_ref().is_some_and(|t| !t.is_empty())),

@@ -15,10 +15,16 @@ impl Material {
     /// specularTexture). A bound library BRDF ([`Material::bound_brdf`]) wins.
     #[inline]
     pub fn brdf_at(&self, textures: &[Texture], uv: Vec2) -> AnyBrdf {
+        self.brdf_at_color(textures, uv, Rgb::ONE)
+    }
+
+    /// [`Material::brdf_at`] with the vertex colour `color` multiplying the
+    /// base colour (glTF 2.0 §3.7.2.1 COLOR_0).
+    pub fn brdf_at_color(&self, textures: &[Texture], uv: Vec2, color: Rgb) -> AnyBrdf {
         if let Some(bound) = self.bound_brdf {
             return bound;
         }
-        let mut base = self.base_color.truncate();
+        let mut base = self.base_color.truncate() * color;
         if let Some(t) = &self.base_color_texture {
             base *= t.sample(textures, uv).truncate();
         }

@@ -567,6 +567,11 @@ impl Scene {
         let p = p0 * b0 + p1 * h.b1 + p2 * h.b2;
         let ns = mesh.normals[i0] * b0 + mesh.normals[i1] * h.b1 + mesh.normals[i2] * h.b2;
         let uv = mesh.uvs[i0] * b0 + mesh.uvs[i1] * h.b1 + mesh.uvs[i2] * h.b2;
+        let color = if mesh.colors.is_empty() {
+            Vec3::ONE
+        } else {
+            mesh.colors[i0] * b0 + mesh.colors[i1] * h.b1 + mesh.colors[i2] * h.b2
+        };
         let (p, ng, ns, edge) = match inst {
             None => {
                 let ng = (p1 - p0).cross(p2 - p0).normalize();
@@ -598,6 +603,7 @@ impl Scene {
             ng,
             shading,
             uv,
+            color,
             t: h.t,
             triangle: h.triangle,
             material,
@@ -692,6 +698,12 @@ fn append_transformed(mesh: &mut TriangleMesh, object: &TriangleMesh, world: &Af
             .map(|&n| (normals * n).normalize_or_zero()),
     );
     mesh.uvs.extend_from_slice(&object.uvs);
+    if !object.colors.is_empty() {
+        mesh.colors.resize(base as usize, Vec3::ONE);
+        mesh.colors.extend_from_slice(&object.colors);
+    } else if !mesh.colors.is_empty() {
+        mesh.colors.resize(mesh.positions.len(), Vec3::ONE);
+    }
     mesh.indices.extend(object.indices.iter().map(|&[a, b, c]| {
         let t = [base + a, base + b, base + c];
         if flip {

@@ -282,6 +282,9 @@ fn add_quad(desc: &mut SceneDescription, c: Vec3, u: Vec3, v: Vec3, radiance: Rg
     if !mesh.tangents.is_empty() {
         mesh.tangents.resize(mesh.indices.len(), [Vec4::ZERO; 3]);
     }
+    if !mesh.colors.is_empty() {
+        mesh.colors.resize(mesh.positions.len(), Vec3::ONE);
+    }
     desc.stats.triangles += 2;
 }
 

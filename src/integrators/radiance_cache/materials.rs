@@ -16,7 +16,8 @@ use crate::scene::Scene;
 /// Whether a material's BRDF varies over the surface (then no single table
 /// serves it: [`base_textured_shading`] handles a base-colour texture alone).
 fn is_textured(m: &Material) -> bool {
-    m.base_color_texture.is_some()
+    m.vertex_colors
+        || m.base_color_texture.is_some()
         || m.metallic_roughness_texture.is_some()
         || m.specular_texture.is_some()
         || m.specular_color_texture.is_some()
@@ -110,7 +111,8 @@ fn base_textured_shading(
     let other_textures = m.metallic_roughness_texture.is_some()
         || m.specular_texture.is_some()
         || m.specular_color_texture.is_some();
-    if other_textures || m.bound_brdf.is_some() {
+    // Vertex colours vary the base colour again per vertex: no mean serves.
+    if other_textures || m.bound_brdf.is_some() || m.vertex_colors {
         return None;
     }
     let with_base = |base: Rgb| {
