@@ -59,16 +59,17 @@ pub struct Lighting {
 }
 
 /// Rule 2: whether the file's own lights light the scene, given the
-/// emitters' power and the scene's surface area (one side of every triangle).
+/// emitters' power and the scene's surface area (one side of every triangle;
+/// computed only when the first two tests leave the question open).
 pub fn lights_suffice(
     punctual_lights: usize,
     bright_emitter: bool,
     emitter_power: f32,
-    surface_area: f32,
+    surface_area: impl FnOnce() -> f32,
 ) -> bool {
     punctual_lights > 0
         || bright_emitter
-        || emitter_power >= EMISSION_IRRADIANCE_FRACTION * std::f32::consts::PI * surface_area
+        || emitter_power >= EMISSION_IRRADIANCE_FRACTION * std::f32::consts::PI * surface_area()
 }
 
 impl Lighting {
@@ -174,12 +175,17 @@ mod tests {
     fn decorative_threshold_is_a_tenth_of_the_irradiance() {
         let area = 37.0f32;
         let power = |emitting: f32| std::f32::consts::PI * emitting; // π A L, L = 1
-        assert!(lights_suffice(0, false, power(0.1 * area) * 1.0001, area));
-        assert!(!lights_suffice(0, false, power(0.01 * area), area));
+        assert!(lights_suffice(0, false, power(0.1 * area) * 1.0001, || {
+            area
+        }));
+        assert!(!lights_suffice(0, false, power(0.01 * area), || area));
         assert!(
-            lights_suffice(1, false, 0.0, area),
+            lights_suffice(1, false, 0.0, || area),
             "a punctual light suffices"
         );
-        assert!(lights_suffice(0, true, 0.0, area), "an area light suffices");
+        assert!(
+            lights_suffice(0, true, 0.0, || area),
+            "an area light suffices"
+        );
     }
 }

@@ -407,7 +407,7 @@ impl Scene {
                 punctual.len(),
                 bright_emitter,
                 lights.power().triangles,
-                surface_area(&mesh, &meshes, &instances),
+                || surface_area(&mesh, &meshes, &instances),
             );
         if default_environment {
             lights.add_environment(
